@@ -338,21 +338,20 @@ impl<'a> ObstacleSet<'a> {
     /// not evaluated; the result equals the linear scan's.
     #[must_use]
     pub fn segment_minimum(&self, a: DVec3, b: DVec3) -> Option<SegmentNearest> {
-        let mut found: Vec<(usize, SegmentMinimum)> = Vec::new();
+        // The search keeps the best one's minimum beside its bound, so no lookup (and no
+        // invariant to trust) is needed afterwards.
+        let mut best: Option<(usize, SegmentMinimum)> = None;
         let mut value = |i: usize, f: &dyn DistanceField| {
             let m = segment_minimum(f, a, b);
-            found.push((i, m));
+            if better(m.lower_bound, i, best.map(|(j, b)| (b.lower_bound, j))) {
+                best = Some((i, m));
+            }
             m.lower_bound
         };
         let n = self.nearest_in(&Aabb::around_segment(a, b), &mut value)?;
-        let (_, minimum) = *found
-            .iter()
-            .find(|(i, _)| *i == n.index)
-            .expect("the nearest obstacle was evaluated");
-        Some(SegmentNearest {
-            index: n.index,
-            minimum,
-        })
+        let (index, minimum) = best?;
+        debug_assert_eq!(index, n.index, "the search and the running best agree");
+        Some(SegmentNearest { index, minimum })
     }
 
     /// [`segment_minimum`](Self::segment_minimum) for a capsule of `radius` (m) around the
