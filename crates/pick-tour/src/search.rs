@@ -1,0 +1,532 @@
+//! Seeded local search for fields beyond the exact solver: a savings or nearest-neighbour
+//! start, then moves inside and between trips, with perturbation restarts.
+
+use rand_chacha::ChaCha8Rng;
+use rand_core::{RngCore, SeedableRng};
+
+use crate::model::{BASKET, HOME, ball_index, check_solvable, trip_cost};
+use crate::nearest::greedy_trips;
+use crate::{CostMatrix, Tour, TourError, TourProblem, evaluate};
+
+/// Largest [`SearchOptions::with_restarts`].
+pub const MAX_RESTARTS: usize = 100_000;
+/// Largest [`SearchOptions::with_max_passes`].
+pub const MAX_PASSES: usize = 10_000;
+/// Largest [`SearchOptions::with_kick`].
+pub const MAX_KICK: usize = 1_000;
+/// Longest run of consecutive balls an or-opt move carries inside a trip.
+pub const OR_OPT_MAX_SEGMENT: usize = 3;
+/// A move is taken only if it lowers the time by more than this fraction of it (at least
+/// this many seconds): round-off never counts as progress, so a pass cannot cycle.
+pub const IMPROVEMENT_TOLERANCE: f64 = 1e-12;
+
+/// How hard [`local_search`] works; [`SearchOptions::default`] is what [`crate::solve`] uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SearchOptions {
+    restarts: usize,
+    max_passes: usize,
+    kick: usize,
+}
+
+impl Default for SearchOptions {
+    /// 200 perturbation restarts, at most 100 improving passes each, kicks of 3 random moves.
+    fn default() -> Self {
+        Self {
+            restarts: 200,
+            max_passes: 100,
+            kick: 3,
+        }
+    }
+}
+
+impl SearchOptions {
+    /// Perturbation restarts after the first descent (0: one descent from the start only).
+    ///
+    /// # Errors
+    /// [`TourError::InvalidOption`] above [`MAX_RESTARTS`].
+    pub fn with_restarts(self, restarts: usize) -> Result<Self, TourError> {
+        check_option("restarts", restarts, 0, MAX_RESTARTS, "in [0, 100000]")?;
+        Ok(Self { restarts, ..self })
+    }
+
+    /// Bound on the improving passes of one descent (each pass tries every move once).
+    ///
+    /// # Errors
+    /// [`TourError::InvalidOption`] for 0 or above [`MAX_PASSES`].
+    pub fn with_max_passes(self, max_passes: usize) -> Result<Self, TourError> {
+        check_option("max_passes", max_passes, 1, MAX_PASSES, "in [1, 10000]")?;
+        Ok(Self { max_passes, ..self })
+    }
+
+    /// Random relocations and swaps applied to the best tour before each restart's descent.
+    ///
+    /// # Errors
+    /// [`TourError::InvalidOption`] for 0 or above [`MAX_KICK`].
+    pub fn with_kick(self, kick: usize) -> Result<Self, TourError> {
+        check_option("kick", kick, 1, MAX_KICK, "in [1, 1000]")?;
+        Ok(Self { kick, ..self })
+    }
+
+    /// Perturbation restarts.
+    #[must_use]
+    pub const fn restarts(&self) -> usize {
+        self.restarts
+    }
+
+    /// Bound on the improving passes of one descent.
+    #[must_use]
+    pub const fn max_passes(&self) -> usize {
+        self.max_passes
+    }
+
+    /// Random moves per perturbation.
+    #[must_use]
+    pub const fn kick(&self) -> usize {
+        self.kick
+    }
+}
+
+fn check_option(
+    field: &'static str,
+    value: usize,
+    min: usize,
+    max: usize,
+    requirement: &'static str,
+) -> Result<(), TourError> {
+    if (min..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(TourError::InvalidOption {
+            field,
+            value,
+            requirement,
+        })
+    }
+}
+
+/// A good tour by iterated local search, deterministic for a seed.
+///
+/// Starts from the better of the Clarke-Wright savings tour (asymmetric: joining the route
+/// ending at `i` to the route starting at `j` saves `c(i, basket) + c(basket, j) - c(i, j)`)
+/// and the nearest-neighbour tour, so it is never worse than [`crate::nearest_neighbour`]. A
+/// descent applies improving moves until none is left (at most `max_passes` passes): inside a
+/// trip 2-opt (reverse a run) and or-opt (move a run of up to [`OR_OPT_MAX_SEGMENT`] balls);
+/// between trips relocate a ball, swap two balls, exchange tails (2-opt*), merge two trips,
+/// split one, and choose which trip starts from home. Each restart kicks the best tour with
+/// `kick` random relocations or swaps (ChaCha8 seeded with `seed`) and descends again; the best
+/// tour seen is returned.
+///
+/// # Errors
+/// The errors of an unsolvable problem as for [`crate::nearest_neighbour`];
+/// [`TourError::NoFeasibleTour`] when no start of finite cost is found.
+pub fn local_search(
+    p: &TourProblem,
+    c: &CostMatrix,
+    seed: u64,
+    opts: &SearchOptions,
+) -> Result<Tour, TourError> {
+    check_solvable(p, c)?;
+    if p.balls() == 0 {
+        return Ok(Tour {
+            trips: Vec::new(),
+            total: 0.0,
+        });
+    }
+    let mut starts = vec![savings_trips(p, c)];
+    starts.extend(greedy_trips(p, c));
+    let mut best: Option<Routes> = None;
+    for trips in starts {
+        let mut routes = Routes::new(p, c, trips);
+        routes.descend(opts.max_passes);
+        if best
+            .as_ref()
+            .is_none_or(|b| improves(routes.total(), b.total()))
+        {
+            best = Some(routes);
+        }
+    }
+    let Some(mut best) = best.filter(|b| b.total().is_finite()) else {
+        return Err(TourError::NoFeasibleTour {
+            solver: "local search",
+        });
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    for _ in 0..opts.restarts {
+        let mut routes = best.clone();
+        routes.kick(&mut rng, opts.kick);
+        routes.descend(opts.max_passes);
+        if improves(routes.total(), best.total()) {
+            best = routes;
+        }
+    }
+    let total = evaluate(p, c, &best.trips)?;
+    Ok(Tour {
+        trips: best.trips,
+        total,
+    })
+}
+
+/// `new` is a real improvement on `old` (any finite value improves on `+inf`).
+fn improves(new: f64, old: f64) -> bool {
+    if old.is_infinite() {
+        new.is_finite()
+    } else {
+        new < old - IMPROVEMENT_TOLERANCE * old.max(1.0)
+    }
+}
+
+/// A uniform index below `n > 0` (multiply-shift: deterministic on every platform).
+fn below(rng: &mut ChaCha8Rng, n: usize) -> usize {
+    // Casts: the product of a u64 and n < 2^64 shifted by 64 is < n, which fits usize.
+    ((u128::from(rng.next_u64()) * n as u128) >> 64) as usize
+}
+
+/// Clarke-Wright savings for asymmetric costs: one round trip per ball, then joins by
+/// decreasing saving while the capacity allows; the route cheapest to start from home (against
+/// from the basket) becomes trip 0. A join that removes a `+inf` leg ranks first.
+fn savings_trips(p: &TourProblem, c: &CostMatrix) -> Vec<Vec<usize>> {
+    let n = p.balls();
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            let link = c.at(ball_index(i), ball_index(j));
+            if i == j || link.is_infinite() {
+                continue;
+            }
+            let (out, back) = (c.at(ball_index(i), BASKET), c.at(BASKET, ball_index(j)));
+            let saving = if out.is_finite() && back.is_finite() {
+                out + back - link
+            } else {
+                f64::INFINITY
+            };
+            if saving > 0.0 {
+                pairs.push((saving, i, j));
+            }
+        }
+    }
+    pairs.sort_by(|x, y| y.0.total_cmp(&x.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+    // route_of[b]: the route holding ball b; routes[r]: its balls in order (empty once joined).
+    let mut route_of: Vec<usize> = (0..n).collect();
+    let mut routes: Vec<Vec<usize>> = (0..n).map(|b| vec![b]).collect();
+    for (_, i, j) in pairs {
+        let (ri, rj) = (route_of[i], route_of[j]);
+        if ri == rj
+            || routes[ri].last() != Some(&i)
+            || routes[rj].first() != Some(&j)
+            || routes[ri].len() + routes[rj].len() > p.capacity()
+        {
+            continue;
+        }
+        let tail = std::mem::take(&mut routes[rj]);
+        for &b in &tail {
+            route_of[b] = ri;
+        }
+        routes[ri].extend(tail);
+    }
+    let mut trips: Vec<Vec<usize>> = routes.into_iter().filter(|r| !r.is_empty()).collect();
+    let gain = |t: &[usize]| trip_cost(p, c, HOME, t) - trip_cost(p, c, BASKET, t);
+    let first = (0..trips.len())
+        .filter(|&k| trip_cost(p, c, HOME, &trips[k]).is_finite())
+        .min_by(|&a, &b| gain(&trips[a]).total_cmp(&gain(&trips[b])))
+        .unwrap_or(0);
+    trips.swap(0, first);
+    trips
+}
+
+/// A tour under search: trips (trip 0 from home) and each trip's cost.
+#[derive(Clone)]
+struct Routes<'a> {
+    p: &'a TourProblem,
+    c: &'a CostMatrix,
+    trips: Vec<Vec<usize>>,
+    costs: Vec<f64>,
+}
+
+impl<'a> Routes<'a> {
+    fn new(p: &'a TourProblem, c: &'a CostMatrix, trips: Vec<Vec<usize>>) -> Self {
+        let mut routes = Self {
+            p,
+            c,
+            trips,
+            costs: Vec::new(),
+        };
+        routes.costs = (0..routes.trips.len())
+            .map(|k| routes.cost_as(k, &routes.trips[k]))
+            .collect();
+        routes
+    }
+
+    /// The trips' total (basket -> home is the same for every tour and left out).
+    fn total(&self) -> f64 {
+        self.costs.iter().sum()
+    }
+
+    /// The cost of `trip` placed at position `k` (from home if `k == 0`).
+    fn cost_as(&self, k: usize, trip: &[usize]) -> f64 {
+        trip_cost(self.p, self.c, if k == 0 { HOME } else { BASKET }, trip)
+    }
+
+    /// Improving passes until none improves or `max_passes` is reached.
+    fn descend(&mut self, max_passes: usize) {
+        for _ in 0..max_passes {
+            let mut improved = false;
+            for k in 0..self.trips.len() {
+                improved |= self.intra(k);
+            }
+            improved |= self.between();
+            improved |= self.promote();
+            if !improved {
+                break;
+            }
+        }
+    }
+
+    /// Replaces trip `k` by `trip` if that is cheaper.
+    fn try_trip(&mut self, k: usize, trip: Vec<usize>) -> bool {
+        let cost = self.cost_as(k, &trip);
+        if improves(cost, self.costs[k]) {
+            self.trips[k] = trip;
+            self.costs[k] = cost;
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Replaces trips `a` and `b` (`a != b`) by `ta` and `tb` if that is cheaper; an empty
+    /// result trip is removed (never trip 0: callers keep it non-empty).
+    fn try_pair(&mut self, a: usize, b: usize, ta: Vec<usize>, tb: Vec<usize>) -> bool {
+        let (ca, cb) = (self.cost_as(a, &ta), self.cost_as(b, &tb));
+        if !improves(ca + cb, self.costs[a] + self.costs[b]) {
+            return false;
+        }
+        self.trips[a] = ta;
+        self.trips[b] = tb;
+        self.costs[a] = ca;
+        self.costs[b] = cb;
+        self.drop_empty();
+        true
+    }
+
+    /// Removes empty trips other than trip 0 (kept non-empty by every move).
+    fn drop_empty(&mut self) {
+        let mut k = 1;
+        while k < self.trips.len() {
+            if self.trips[k].is_empty() {
+                self.trips.remove(k);
+                self.costs.remove(k);
+            } else {
+                k += 1;
+            }
+        }
+    }
+
+    /// 2-opt and or-opt inside trip `k`, first improvement, until neither improves (each
+    /// accepted move lowers the cost by more than the tolerance; bounded by the trip's
+    /// `len^3` candidate moves per round and `len^3` rounds).
+    fn intra(&mut self, k: usize) -> bool {
+        let len = self.trips[k].len();
+        let mut any = false;
+        for _ in 0..len * len * len {
+            let mut improved = false;
+            'search: for i in 0..len {
+                for j in i + 1..len {
+                    let mut t = self.trips[k].clone();
+                    t[i..=j].reverse();
+                    if self.try_trip(k, t) {
+                        improved = true;
+                        break 'search;
+                    }
+                }
+                for seg in 1..=OR_OPT_MAX_SEGMENT.min(len - i) {
+                    for to in 0..=len - seg {
+                        if to == i {
+                            continue;
+                        }
+                        let mut t = self.trips[k].clone();
+                        let run: Vec<usize> = t.drain(i..i + seg).collect();
+                        t.splice(to..to, run);
+                        if self.try_trip(k, t) {
+                            improved = true;
+                            break 'search;
+                        }
+                    }
+                }
+            }
+            if !improved {
+                break;
+            }
+            any = true;
+        }
+        any
+    }
+
+    /// One sweep of relocate, swap, 2-opt*, merge and split between trips, first improvement.
+    fn between(&mut self) -> bool {
+        let cap = self.p.capacity();
+        let mut any = false;
+        let mut a = 0;
+        while a < self.trips.len() {
+            let mut b = 0;
+            while b < self.trips.len() && a < self.trips.len() {
+                if a != b {
+                    any |= self.relocate(a, b, cap) || self.swap(a, b) || self.tails(a, b, cap);
+                    if a < b && b < self.trips.len() {
+                        any |= self.merge(a, b, cap);
+                    }
+                }
+                b += 1;
+            }
+            if a < self.trips.len() {
+                any |= self.split(a);
+            }
+            a += 1;
+        }
+        any
+    }
+
+    /// Moves one ball of trip `a` into trip `b` at its best position.
+    fn relocate(&mut self, a: usize, b: usize, cap: usize) -> bool {
+        if self.trips[b].len() >= cap || (a == 0 && self.trips[0].len() == 1) {
+            return false;
+        }
+        for i in 0..self.trips[a].len() {
+            for to in 0..=self.trips[b].len() {
+                let mut ta = self.trips[a].clone();
+                let ball = ta.remove(i);
+                let mut tb = self.trips[b].clone();
+                tb.insert(to, ball);
+                if self.try_pair(a, b, ta, tb) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// Swaps one ball of trip `a` with one of trip `b`.
+    fn swap(&mut self, a: usize, b: usize) -> bool {
+        for i in 0..self.trips[a].len() {
+            for j in 0..self.trips[b].len() {
+                let (mut ta, mut tb) = (self.trips[a].clone(), self.trips[b].clone());
+                std::mem::swap(&mut ta[i], &mut tb[j]);
+                if self.try_pair(a, b, ta, tb) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// 2-opt*: trip `a` keeps its head up to `i` and takes `b`'s tail from `j`, and back.
+    fn tails(&mut self, a: usize, b: usize, cap: usize) -> bool {
+        let (la, lb) = (self.trips[a].len(), self.trips[b].len());
+        for i in 1..=la {
+            for j in 0..lb {
+                if i + (lb - j) > cap || j + (la - i) > cap || (b == 0 && j == 0) {
+                    continue;
+                }
+                let ta: Vec<usize> = self.trips[a][..i]
+                    .iter()
+                    .chain(&self.trips[b][j..])
+                    .copied()
+                    .collect();
+                let tb: Vec<usize> = self.trips[b][..j]
+                    .iter()
+                    .chain(&self.trips[a][i..])
+                    .copied()
+                    .collect();
+                if self.try_pair(a, b, ta, tb) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+
+    /// Joins trips `a < b` into trip `a` (either order) when they fit in the tool.
+    fn merge(&mut self, a: usize, b: usize, cap: usize) -> bool {
+        if self.trips[a].len() + self.trips[b].len() > cap {
+            return false;
+        }
+        for joined in [
+            [self.trips[a].as_slice(), self.trips[b].as_slice()].concat(),
+            [self.trips[b].as_slice(), self.trips[a].as_slice()].concat(),
+        ] {
+            if self.try_pair(a, b, joined, Vec::new()) {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Splits trip `a` into its head (kept at `a`) and its tail (a new basket trip).
+    fn split(&mut self, a: usize) -> bool {
+        for i in 1..self.trips[a].len() {
+            let head = self.trips[a][..i].to_vec();
+            let tail = self.trips[a][i..].to_vec();
+            let (ch, ct) = (self.cost_as(a, &head), self.cost_as(1, &tail));
+            if improves(ch + ct, self.costs[a]) {
+                self.trips[a] = head;
+                self.costs[a] = ch;
+                self.trips.push(tail);
+                self.costs.push(ct);
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Lets the trip that gains most from starting at home be trip 0.
+    fn promote(&mut self) -> bool {
+        for k in 1..self.trips.len() {
+            let (c0, ck) = (
+                self.cost_as(k, &self.trips[0]),
+                self.cost_as(0, &self.trips[k]),
+            );
+            if improves(c0 + ck, self.costs[0] + self.costs[k]) {
+                self.trips.swap(0, k);
+                self.costs[0] = ck;
+                self.costs[k] = c0;
+                return true;
+            }
+        }
+        false
+    }
+
+    /// `moves` random relocations (into any trip with room, or a new trip) or swaps.
+    fn kick(&mut self, rng: &mut ChaCha8Rng, moves: usize) {
+        let cap = self.p.capacity();
+        for _ in 0..moves {
+            let a = below(rng, self.trips.len());
+            let i = below(rng, self.trips[a].len());
+            let b = below(rng, self.trips.len() + 1);
+            if b == self.trips.len() || (b != a && self.trips[b].len() < cap) {
+                if a == 0 && self.trips[0].len() == 1 {
+                    continue;
+                }
+                let ball = self.trips[a].remove(i);
+                if b == self.trips.len() {
+                    self.trips.push(vec![ball]);
+                } else {
+                    let to = below(rng, self.trips[b].len() + 1);
+                    self.trips[b].insert(to, ball);
+                }
+            } else {
+                let j = below(rng, self.trips[b].len());
+                if a == b {
+                    self.trips[a].swap(i, j);
+                } else {
+                    let (x, y) = (self.trips[a][i], self.trips[b][j]);
+                    self.trips[a][i] = y;
+                    self.trips[b][j] = x;
+                }
+            }
+        }
+        // Trip 0 never empties (guarded above), so it stays trip 0.
+        self.trips.retain(|t| !t.is_empty());
+        self.costs = (0..self.trips.len())
+            .map(|k| self.cost_as(k, &self.trips[k]))
+            .collect();
+    }
+}
