@@ -41,8 +41,9 @@ pub fn exact(p: &TourProblem, c: &CostMatrix) -> Result<Tour, TourError> {
         });
     }
     let cap = p.capacity().min(n);
-    let from_basket = Paths::new(c, n, cap, BASKET);
-    let from_home = Paths::new(c, n, cap, HOME);
+    let all: Vec<usize> = (0..n).collect();
+    let from_basket = Paths::new(c, &all, cap, BASKET);
+    let from_home = Paths::new(c, &all, cap, HOME);
     // Trip costs with their dwell (+inf above the capacity), once per subset.
     let trips_from = |paths: &Paths<'_>| -> Vec<f64> {
         (0..1usize << n)
@@ -102,23 +103,41 @@ pub fn exact(p: &TourProblem, c: &CostMatrix) -> Result<Tour, TourError> {
     Ok(Tour { trips, total })
 }
 
-/// Held-Karp from one start over the subsets of at most `cap` balls.
+/// The cheapest visiting order of `trip` from `start` (a dense index) back to the basket,
+/// by Held-Karp over its balls, with its cost (legs and dwell, `+inf` if none is possible).
+/// For trips of at most [`crate::search::TRIP_EXACT_MAX`] balls (`2^len * len^2` steps).
+pub(crate) fn best_trip_order(
+    p: &TourProblem,
+    c: &CostMatrix,
+    start: usize,
+    trip: &[usize],
+) -> (f64, Vec<usize>) {
+    let paths = Paths::new(c, trip, trip.len(), start);
+    let full = (1usize << trip.len()) - 1;
+    // Cast: a trip holds <= EXACT_MAX_BALLS balls, exact in f64.
+    let dwell = p.dwell() * (trip.len() + 1) as f64;
+    (paths.trip(full) + dwell, paths.order(full))
+}
+
+/// Held-Karp from one start over the subsets of at most `cap` of the balls `balls` (local bit
+/// `j` of a subset is ball `balls[j]`).
 struct Paths<'a> {
     c: &'a CostMatrix,
-    n: usize,
-    /// `cost[S * n + j]`: cheapest path start -> every ball of S -> ending at ball j in S.
+    balls: &'a [usize],
+    /// `cost[S * n + j]`: cheapest path start -> every ball of S -> ending at local ball j in S.
     cost: Vec<f64>,
-    /// The ball before j on that path, [`NO_PRED`] when j is the first.
+    /// The local ball before j on that path, [`NO_PRED`] when j is the first.
     pred: Vec<u8>,
 }
 
 impl<'a> Paths<'a> {
-    fn new(c: &'a CostMatrix, n: usize, cap: usize, start: usize) -> Self {
+    fn new(c: &'a CostMatrix, balls: &'a [usize], cap: usize, start: usize) -> Self {
+        let n = balls.len();
+        let at = |i: usize, j: usize| c.at(ball_index(balls[i]), ball_index(balls[j]));
         let mut cost = vec![f64::INFINITY; (1 << n) * n];
         let mut pred = vec![NO_PRED; (1 << n) * n];
         for s in 1usize..(1 << n) {
-            let size = s.count_ones() as usize;
-            if size > cap {
+            if s.count_ones() as usize > cap {
                 continue;
             }
             for j in 0..n {
@@ -127,13 +146,13 @@ impl<'a> Paths<'a> {
                 }
                 let prev = s ^ (1 << j);
                 if prev == 0 {
-                    cost[s * n + j] = c.at(start, ball_index(j));
+                    cost[s * n + j] = c.at(start, ball_index(balls[j]));
                     continue;
                 }
                 let mut best = (f64::INFINITY, NO_PRED);
                 for i in 0..n {
                     if prev & (1 << i) != 0 {
-                        let cand = cost[prev * n + i] + c.at(ball_index(i), ball_index(j));
+                        let cand = cost[prev * n + i] + at(i, j);
                         if cand < best.0 {
                             // Cast: i < n <= EXACT_MAX_BALLS < u8::MAX.
                             best = (cand, i as u8);
@@ -144,15 +163,22 @@ impl<'a> Paths<'a> {
                 pred[s * n + j] = best.1;
             }
         }
-        Self { c, n, cost, pred }
+        Self {
+            c,
+            balls,
+            cost,
+            pred,
+        }
     }
 
-    /// The last ball of the cheapest trip over `s` (back to the basket included) and its cost.
+    /// The last local ball of the cheapest trip over `s` (back to the basket included) and its
+    /// cost.
     fn best_end(&self, s: usize) -> (f64, usize) {
+        let n = self.balls.len();
         let mut best = (f64::INFINITY, 0);
-        for j in 0..self.n {
+        for j in 0..n {
             if s & (1 << j) != 0 {
-                let cand = self.cost[s * self.n + j] + self.c.at(ball_index(j), BASKET);
+                let cand = self.cost[s * n + j] + self.c.at(ball_index(self.balls[j]), BASKET);
                 if cand < best.0 {
                     best = (cand, j);
                 }
@@ -168,13 +194,14 @@ impl<'a> Paths<'a> {
 
     /// The balls of the cheapest trip over `s` in visiting order.
     fn order(&self, s: usize) -> Vec<usize> {
+        let n = self.balls.len();
         let (_, mut j) = self.best_end(s);
         let mut set = s;
         let mut order = Vec::with_capacity(s.count_ones() as usize);
         // Each step removes one ball from set: at most n steps.
         while set != 0 {
-            order.push(j);
-            let prev = self.pred[set * self.n + j];
+            order.push(self.balls[j]);
+            let prev = self.pred[set * n + j];
             set ^= 1 << j;
             if prev == NO_PRED {
                 break;

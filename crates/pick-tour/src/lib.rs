@@ -11,8 +11,8 @@ pub use exact::{EXACT_MAX_BALLS, exact};
 pub use model::{CostMatrix, MAX_BALLS, MAX_DWELL, Node, Tour, TourProblem, evaluate};
 pub use nearest::nearest_neighbour;
 pub use search::{
-    IMPROVEMENT_TOLERANCE, MAX_KICK, MAX_PASSES, MAX_RESTARTS, OR_OPT_MAX_SEGMENT, SearchOptions,
-    local_search,
+    IMPROVEMENT_TOLERANCE, MAX_CACHED_TRIPS, MAX_KICK, MAX_PASSES, MAX_RESTARTS,
+    OR_OPT_MAX_SEGMENT, SearchOptions, TRIP_EXACT_MAX, local_search,
 };
 
 /// Which order [`solve`] computes.

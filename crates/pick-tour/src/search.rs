@@ -1,9 +1,13 @@
 //! Seeded local search for fields beyond the exact solver: a savings or nearest-neighbour
 //! start, then moves inside and between trips, with perturbation restarts.
 
+use std::cell::RefCell;
+use std::collections::{BTreeSet, HashMap};
+
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 
+use crate::exact::best_trip_order;
 use crate::model::{BASKET, HOME, ball_index, check_solvable, trip_cost};
 use crate::nearest::greedy_trips;
 use crate::{CostMatrix, Tour, TourError, TourProblem, evaluate};
@@ -14,6 +18,11 @@ pub const MAX_RESTARTS: usize = 100_000;
 pub const MAX_PASSES: usize = 10_000;
 /// Largest [`SearchOptions::with_kick`].
 pub const MAX_KICK: usize = 1_000;
+/// Longest trip the local search orders exactly (Held-Karp, `2^len * len^2` steps); longer
+/// trips are ordered by 2-opt and or-opt.
+pub const TRIP_EXACT_MAX: usize = 8;
+/// Most short-trip orders the local search keeps (cleared when full: bounds its memory).
+pub const MAX_CACHED_TRIPS: usize = 1 << 20;
 /// Longest run of consecutive balls an or-opt move carries inside a trip.
 pub const OR_OPT_MAX_SEGMENT: usize = 3;
 /// A move is taken only if it lowers the time by more than this fraction of it (at least
@@ -134,9 +143,10 @@ pub fn local_search(
     }
     let mut starts = vec![savings_trips(p, c)];
     starts.extend(greedy_trips(p, c));
+    let cache = TripCache::default();
     let mut best: Option<Routes> = None;
     for trips in starts {
-        let mut routes = Routes::new(p, c, trips);
+        let mut routes = Routes::new(p, c, &cache, trips);
         routes.descend(opts.max_passes);
         if best
             .as_ref()
@@ -233,27 +243,95 @@ fn savings_trips(p: &TourProblem, c: &CostMatrix) -> Vec<Vec<usize>> {
     trips
 }
 
-/// A tour under search: trips (trip 0 from home) and each trip's cost.
+/// A short trip's start and sorted balls: `[start, ball + 1, ..., 0, ...]`.
+type TripKey = [u16; TRIP_EXACT_MAX + 1];
+
+/// Best orders (cost, balls padded to [`TRIP_EXACT_MAX`]) of the short trips seen so far.
+type TripCache = RefCell<HashMap<TripKey, (f64, [u16; TRIP_EXACT_MAX]), BuildTripHasher>>;
+
+/// The cache key of a trip of at most [`TRIP_EXACT_MAX`] `sorted` balls from `start`.
+fn trip_key(start: usize, sorted: &[usize]) -> TripKey {
+    let mut key = [0u16; TRIP_EXACT_MAX + 1];
+    // Casts: start is HOME or BASKET; balls < MAX_BALLS < u16::MAX.
+    key[0] = start as u16;
+    for (slot, &b) in key[1..].iter_mut().zip(sorted) {
+        *slot = b as u16 + 1;
+    }
+    key
+}
+
+/// A multiply-rotate hasher for the small integer keys of the trip cache (the standard
+/// SipHash dominated the search's time); only speed depends on it, never a result.
+#[derive(Default, Clone, Copy)]
+struct TripHasher(u64);
+
+/// Odd multiplier of the trip hasher (from FxHash).
+const TRIP_HASH_MULTIPLIER: u64 = 0x51_7c_c1_b7_27_22_0a_95;
+
+impl std::hash::Hasher for TripHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.0 = (self.0.rotate_left(5) ^ u64::from_le_bytes(word))
+                .wrapping_mul(TRIP_HASH_MULTIPLIER);
+        }
+    }
+}
+
+/// Builds [`TripHasher`]s.
+type BuildTripHasher = std::hash::BuildHasherDefault<TripHasher>;
+
+/// A tour under search: trips (trip 0 from home) and each trip's cost. Every trip is kept in
+/// its best order found ([`Routes::optimise`]), so the moves between trips change which balls a
+/// trip holds and the order follows.
 #[derive(Clone)]
 struct Routes<'a> {
     p: &'a TourProblem,
     c: &'a CostMatrix,
+    /// Best orders of the short trips seen so far, shared by every copy of the search.
+    cache: &'a TripCache,
     trips: Vec<Vec<usize>>,
     costs: Vec<f64>,
+    /// Trips changed since their moves were last tried (don't-look bits): a sweep tries only
+    /// the pairs with at least one dirty trip.
+    dirty: Vec<bool>,
 }
 
 impl<'a> Routes<'a> {
-    fn new(p: &'a TourProblem, c: &'a CostMatrix, trips: Vec<Vec<usize>>) -> Self {
+    fn new(
+        p: &'a TourProblem,
+        c: &'a CostMatrix,
+        cache: &'a TripCache,
+        trips: Vec<Vec<usize>>,
+    ) -> Self {
         let mut routes = Self {
             p,
             c,
+            cache,
             trips,
             costs: Vec::new(),
+            dirty: Vec::new(),
         };
-        routes.costs = (0..routes.trips.len())
-            .map(|k| routes.cost_as(k, &routes.trips[k]))
-            .collect();
+        routes.reorder_all();
         routes
+    }
+
+    /// Puts every trip in its best order and recomputes the costs.
+    fn reorder_all(&mut self) {
+        let trips = std::mem::take(&mut self.trips);
+        let (costs, trips) = trips
+            .into_iter()
+            .enumerate()
+            .map(|(k, t)| self.optimise(k, t))
+            .unzip();
+        self.costs = costs;
+        self.trips = trips;
+        self.dirty = vec![true; self.trips.len()];
     }
 
     /// The trips' total (basket -> home is the same for every tour and left out).
@@ -261,42 +339,110 @@ impl<'a> Routes<'a> {
         self.costs.iter().sum()
     }
 
-    /// The cost of `trip` placed at position `k` (from home if `k == 0`).
-    fn cost_as(&self, k: usize, trip: &[usize]) -> f64 {
-        trip_cost(self.p, self.c, if k == 0 { HOME } else { BASKET }, trip)
+    /// The start of a trip at position `k`: home for trip 0, else the basket.
+    const fn start(k: usize) -> usize {
+        if k == 0 { HOME } else { BASKET }
     }
 
-    /// Improving passes until none improves or `max_passes` is reached.
+    /// The cost of `trip` as ordered, placed at position `k`.
+    fn cost_as(&self, k: usize, trip: &[usize]) -> f64 {
+        trip_cost(self.p, self.c, Self::start(k), trip)
+    }
+
+    /// `trip` at position `k` in its best order and that order's cost: exact (Held-Karp) up to
+    /// [`TRIP_EXACT_MAX`] balls, else 2-opt and or-opt from the given order. An empty trip
+    /// costs nothing.
+    fn optimise(&self, k: usize, trip: Vec<usize>) -> (f64, Vec<usize>) {
+        if trip.is_empty() {
+            return (0.0, trip);
+        }
+        if trip.len() <= TRIP_EXACT_MAX {
+            // The key: the start, then the balls sorted (the order found does not depend on
+            // the order given, so a cached answer is the answer).
+            let set = sorted(&trip);
+            let key = trip_key(Self::start(k), &set);
+            let mut cache = self.cache.borrow_mut();
+            if let Some(&(cost, order)) = cache.get(&key) {
+                return (
+                    cost,
+                    order[..trip.len()]
+                        .iter()
+                        .map(|&b| usize::from(b))
+                        .collect(),
+                );
+            }
+            let (cost, order) = best_trip_order(self.p, self.c, Self::start(k), &set);
+            // +inf for every order: keep the given one (its cost is +inf as well).
+            let order = if cost.is_finite() { order } else { trip };
+            if cache.len() >= MAX_CACHED_TRIPS {
+                cache.clear();
+            }
+            let mut packed = [0u16; TRIP_EXACT_MAX];
+            for (slot, &b) in packed.iter_mut().zip(&order) {
+                // Cast: balls < MAX_BALLS < u16::MAX.
+                *slot = b as u16;
+            }
+            cache.insert(key, (cost, packed));
+            return (cost, order);
+        }
+        self.two_opt_or_opt(k, trip)
+    }
+
+    /// 2-opt and or-opt on a long trip at position `k`, first improvement, until neither
+    /// improves: every accepted move lowers the cost by more than the tolerance, and the rounds
+    /// are bounded by `len^3`.
+    fn two_opt_or_opt(&self, k: usize, mut trip: Vec<usize>) -> (f64, Vec<usize>) {
+        let len = trip.len();
+        let mut cost = self.cost_as(k, &trip);
+        for _ in 0..len * len * len {
+            let mut improved = false;
+            'search: for i in 0..len {
+                for j in i + 1..len {
+                    let mut t = trip.clone();
+                    t[i..=j].reverse();
+                    let ct = self.cost_as(k, &t);
+                    if improves(ct, cost) {
+                        (cost, trip, improved) = (ct, t, true);
+                        break 'search;
+                    }
+                }
+                for seg in 1..=OR_OPT_MAX_SEGMENT.min(len - i) {
+                    for to in (0..=len - seg).filter(|&to| to != i) {
+                        let mut t = trip.clone();
+                        let run: Vec<usize> = t.drain(i..i + seg).collect();
+                        t.splice(to..to, run);
+                        let ct = self.cost_as(k, &t);
+                        if improves(ct, cost) {
+                            (cost, trip, improved) = (ct, t, true);
+                            break 'search;
+                        }
+                    }
+                }
+            }
+            if !improved {
+                break;
+            }
+        }
+        (cost, trip)
+    }
+
+    /// Improving sweeps until none improves or `max_passes` is reached.
     fn descend(&mut self, max_passes: usize) {
         for _ in 0..max_passes {
-            let mut improved = false;
-            for k in 0..self.trips.len() {
-                improved |= self.intra(k);
-            }
-            improved |= self.between();
-            improved |= self.promote();
-            if !improved {
+            if !(self.between() | self.promote()) {
                 break;
             }
         }
     }
 
-    /// Replaces trip `k` by `trip` if that is cheaper.
-    fn try_trip(&mut self, k: usize, trip: Vec<usize>) -> bool {
-        let cost = self.cost_as(k, &trip);
-        if improves(cost, self.costs[k]) {
-            self.trips[k] = trip;
-            self.costs[k] = cost;
-            true
-        } else {
-            false
-        }
-    }
-
-    /// Replaces trips `a` and `b` (`a != b`) by `ta` and `tb` if that is cheaper; an empty
-    /// result trip is removed (never trip 0: callers keep it non-empty).
+    /// Replaces trips `a` and `b` (`a != b`) by the best orders of `ta` and `tb` if that is
+    /// cheaper; an emptied trip is removed (never trip 0: callers keep it non-empty).
     fn try_pair(&mut self, a: usize, b: usize, ta: Vec<usize>, tb: Vec<usize>) -> bool {
-        let (ca, cb) = (self.cost_as(a, &ta), self.cost_as(b, &tb));
+        let (ca, ta) = self.optimise(a, ta);
+        if ca.is_infinite() && self.costs[a].is_finite() {
+            return false;
+        }
+        let (cb, tb) = self.optimise(b, tb);
         if !improves(ca + cb, self.costs[a] + self.costs[b]) {
             return false;
         }
@@ -304,6 +450,8 @@ impl<'a> Routes<'a> {
         self.trips[b] = tb;
         self.costs[a] = ca;
         self.costs[b] = cb;
+        self.dirty[a] = true;
+        self.dirty[b] = true;
         self.drop_empty();
         true
     }
@@ -315,53 +463,16 @@ impl<'a> Routes<'a> {
             if self.trips[k].is_empty() {
                 self.trips.remove(k);
                 self.costs.remove(k);
+                self.dirty.remove(k);
             } else {
                 k += 1;
             }
         }
     }
 
-    /// 2-opt and or-opt inside trip `k`, first improvement, until neither improves (each
-    /// accepted move lowers the cost by more than the tolerance; bounded by the trip's
-    /// `len^3` candidate moves per round and `len^3` rounds).
-    fn intra(&mut self, k: usize) -> bool {
-        let len = self.trips[k].len();
-        let mut any = false;
-        for _ in 0..len * len * len {
-            let mut improved = false;
-            'search: for i in 0..len {
-                for j in i + 1..len {
-                    let mut t = self.trips[k].clone();
-                    t[i..=j].reverse();
-                    if self.try_trip(k, t) {
-                        improved = true;
-                        break 'search;
-                    }
-                }
-                for seg in 1..=OR_OPT_MAX_SEGMENT.min(len - i) {
-                    for to in 0..=len - seg {
-                        if to == i {
-                            continue;
-                        }
-                        let mut t = self.trips[k].clone();
-                        let run: Vec<usize> = t.drain(i..i + seg).collect();
-                        t.splice(to..to, run);
-                        if self.try_trip(k, t) {
-                            improved = true;
-                            break 'search;
-                        }
-                    }
-                }
-            }
-            if !improved {
-                break;
-            }
-            any = true;
-        }
-        any
-    }
-
-    /// One sweep of relocate, swap, 2-opt*, merge and split between trips, first improvement.
+    /// One sweep of relocate, swap, 2-opt*, merge and split between trips, first improvement
+    /// per pair; pairs of two clean trips are skipped, and a trip is clean once its pairs have
+    /// been tried without a change to it.
     fn between(&mut self) -> bool {
         let cap = self.p.capacity();
         let mut any = false;
@@ -369,7 +480,7 @@ impl<'a> Routes<'a> {
         while a < self.trips.len() {
             let mut b = 0;
             while b < self.trips.len() && a < self.trips.len() {
-                if a != b {
+                if a != b && (self.dirty[a] || self.dirty[b]) {
                     any |= self.relocate(a, b, cap) || self.swap(a, b) || self.tails(a, b, cap);
                     if a < b && b < self.trips.len() {
                         any |= self.merge(a, b, cap);
@@ -377,28 +488,35 @@ impl<'a> Routes<'a> {
                 }
                 b += 1;
             }
-            if a < self.trips.len() {
-                any |= self.split(a);
+            if a < self.trips.len() && self.dirty[a] && !self.split(a) {
+                self.dirty[a] = false;
+            } else if a < self.trips.len() && self.dirty[a] {
+                any = true;
             }
             a += 1;
         }
         any
     }
 
-    /// Moves one ball of trip `a` into trip `b` at its best position.
+    /// Moves one ball of trip `a` into trip `b` (at its cheapest insertion point; the order is
+    /// then optimised).
     fn relocate(&mut self, a: usize, b: usize, cap: usize) -> bool {
         if self.trips[b].len() >= cap || (a == 0 && self.trips[0].len() == 1) {
             return false;
         }
         for i in 0..self.trips[a].len() {
-            for to in 0..=self.trips[b].len() {
-                let mut ta = self.trips[a].clone();
-                let ball = ta.remove(i);
-                let mut tb = self.trips[b].clone();
-                tb.insert(to, ball);
-                if self.try_pair(a, b, ta, tb) {
-                    return true;
-                }
+            let mut ta = self.trips[a].clone();
+            let ball = ta.remove(i);
+            let tb = (0..=self.trips[b].len())
+                .map(|to| {
+                    let mut tb = self.trips[b].clone();
+                    tb.insert(to, ball);
+                    tb
+                })
+                .min_by(|x, y| self.cost_as(b, x).total_cmp(&self.cost_as(b, y)))
+                .unwrap_or_else(|| vec![ball]);
+            if self.try_pair(a, b, ta, tb) {
+                return true;
             }
         }
         false
@@ -444,15 +562,24 @@ impl<'a> Routes<'a> {
         false
     }
 
-    /// Joins trips `a < b` into trip `a` (either order) when they fit in the tool.
+    /// Joins trips `a < b` into trip `a` (both concatenations tried as starting orders) when
+    /// they fit in the tool.
     fn merge(&mut self, a: usize, b: usize, cap: usize) -> bool {
         if self.trips[a].len() + self.trips[b].len() > cap {
             return false;
         }
+        let orders = if self.trips[a].len() + self.trips[b].len() <= TRIP_EXACT_MAX {
+            1
+        } else {
+            2
+        };
         for joined in [
             [self.trips[a].as_slice(), self.trips[b].as_slice()].concat(),
             [self.trips[b].as_slice(), self.trips[a].as_slice()].concat(),
-        ] {
+        ]
+        .into_iter()
+        .take(orders)
+        {
             if self.try_pair(a, b, joined, Vec::new()) {
                 return true;
             }
@@ -463,40 +590,47 @@ impl<'a> Routes<'a> {
     /// Splits trip `a` into its head (kept at `a`) and its tail (a new basket trip).
     fn split(&mut self, a: usize) -> bool {
         for i in 1..self.trips[a].len() {
-            let head = self.trips[a][..i].to_vec();
-            let tail = self.trips[a][i..].to_vec();
-            let (ch, ct) = (self.cost_as(a, &head), self.cost_as(1, &tail));
+            let (ch, head) = self.optimise(a, self.trips[a][..i].to_vec());
+            let (ct, tail) = self.optimise(1, self.trips[a][i..].to_vec());
             if improves(ch + ct, self.costs[a]) {
                 self.trips[a] = head;
                 self.costs[a] = ch;
+                self.dirty[a] = true;
                 self.trips.push(tail);
                 self.costs.push(ct);
+                self.dirty.push(true);
                 return true;
             }
         }
         false
     }
 
-    /// Lets the trip that gains most from starting at home be trip 0.
+    /// Lets a trip that gains from starting at home be trip 0.
     fn promote(&mut self) -> bool {
         for k in 1..self.trips.len() {
-            let (c0, ck) = (
-                self.cost_as(k, &self.trips[0]),
-                self.cost_as(0, &self.trips[k]),
-            );
+            if !(self.dirty[0] || self.dirty[k]) {
+                continue;
+            }
+            let (c0, t0) = self.optimise(k, self.trips[0].clone());
+            let (ck, tk) = self.optimise(0, self.trips[k].clone());
             if improves(c0 + ck, self.costs[0] + self.costs[k]) {
-                self.trips.swap(0, k);
+                self.trips[0] = tk;
+                self.trips[k] = t0;
                 self.costs[0] = ck;
                 self.costs[k] = c0;
+                self.dirty[0] = true;
+                self.dirty[k] = true;
                 return true;
             }
         }
         false
     }
 
-    /// `moves` random relocations (into any trip with room, or a new trip) or swaps.
+    /// `moves` random relocations (into any trip with room, or a new trip) or swaps, then
+    /// every trip reordered.
     fn kick(&mut self, rng: &mut ChaCha8Rng, moves: usize) {
         let cap = self.p.capacity();
+        let before: BTreeSet<Vec<usize>> = self.trips.iter().map(|t| sorted(t)).collect();
         for _ in 0..moves {
             let a = below(rng, self.trips.len());
             let i = below(rng, self.trips[a].len());
@@ -522,11 +656,22 @@ impl<'a> Routes<'a> {
                     self.trips[b][j] = x;
                 }
             }
+            // Trip 0 never empties (guarded above), so it stays trip 0.
+            self.trips.retain(|t| !t.is_empty());
         }
-        // Trip 0 never empties (guarded above), so it stays trip 0.
-        self.trips.retain(|t| !t.is_empty());
-        self.costs = (0..self.trips.len())
-            .map(|k| self.cost_as(k, &self.trips[k]))
+        self.reorder_all();
+        // Only the trips the kick changed need their moves tried again (trip 0 stays trip 0).
+        self.dirty = self
+            .trips
+            .iter()
+            .map(|t| !before.contains(&sorted(t)))
             .collect();
     }
+}
+
+/// The balls of a trip in increasing order.
+fn sorted(trip: &[usize]) -> Vec<usize> {
+    let mut v = trip.to_vec();
+    v.sort_unstable();
+    v
 }

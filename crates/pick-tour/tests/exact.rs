@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{asymmetric, brute_force, euclidean, tour_cost};
+use common::{asymmetric, brute_force, euclidean, problem, tour_cost};
 use pick_tour::{Node, TourProblem, evaluate, exact, nearest_neighbour};
 
 /// Relative agreement of two sums of the same legs in different orders.
@@ -20,12 +20,7 @@ fn exact_equals_brute_force_on_random_asymmetric_matrices() {
             for seed in 0..3 {
                 let seed = (balls * 100 + capacity * 10 + seed) as u64;
                 let c = asymmetric(balls, seed, 0.0);
-                let p = TourProblem::new(balls)
-                    .unwrap()
-                    .with_capacity(capacity)
-                    .unwrap()
-                    .with_dwell(0.2)
-                    .unwrap();
+                let p = problem(balls, capacity);
                 let tour = exact(&p, &c).unwrap();
                 let brute = brute_force(&p, &c);
                 assert!(

@@ -58,6 +58,28 @@ pub fn euclidean(balls: usize, seed: u64, home: [f64; 2]) -> CostMatrix {
     c
 }
 
+/// A problem of `balls` balls, `capacity` per trip and 0.2 s dwell (the default).
+pub fn problem(balls: usize, capacity: usize) -> TourProblem {
+    TourProblem::new(balls)
+        .unwrap()
+        .with_capacity(capacity)
+        .unwrap()
+        .with_dwell(0.2)
+        .unwrap()
+}
+
+/// The seeded field `k` of a study cell: asymmetric costs, or a Euclidean field with home
+/// at a corner of the square.
+pub fn field(balls: usize, capacity: usize, asym: bool, k: u64) -> (u64, CostMatrix) {
+    let seed = 1_000_000 * u64::from(asym) + 1000 * balls as u64 + 100 * capacity as u64 + k;
+    let c = if asym {
+        asymmetric(balls, seed, 0.0)
+    } else {
+        euclidean(balls, seed, [-1.0, -1.0])
+    };
+    (seed, c)
+}
+
 /// The cost of `trips` summed here, independently of the crate's `evaluate`.
 pub fn tour_cost(p: &TourProblem, c: &CostMatrix, trips: &[Vec<usize>]) -> f64 {
     if trips.is_empty() {
@@ -84,17 +106,26 @@ pub fn brute_force(p: &TourProblem, c: &CostMatrix) -> f64 {
     }
     let mut perm: Vec<usize> = (0..n).collect();
     let mut best = f64::INFINITY;
+    // Every cut set of this order: a set bit k - 1 starts a new trip before perm[k]; the cost
+    // is summed leg by leg (no trip vectors, so 8 balls stay quick).
+    let cost = |a: Node, b: Node| c.cost(a, b).unwrap();
     let mut visit = |perm: &[usize]| {
         for cuts in 0u32..(1 << (n - 1)) {
-            let mut trips = vec![vec![perm[0]]];
-            for (k, &b) in perm.iter().enumerate().skip(1) {
-                if cuts & (1 << (k - 1)) != 0 {
-                    trips.push(Vec::new());
+            let (mut total, mut at, mut len) = (0.0, Node::Home, 0);
+            let mut fits = true;
+            for (k, &b) in perm.iter().enumerate() {
+                if k > 0 && cuts & (1 << (k - 1)) != 0 {
+                    total += cost(at, Node::Basket) + p.dwell();
+                    (at, len) = (Node::Basket, 0);
                 }
-                trips.last_mut().unwrap().push(b);
+                total += cost(at, Node::Ball(b)) + p.dwell();
+                at = Node::Ball(b);
+                len += 1;
+                fits &= len <= p.capacity();
             }
-            if trips.iter().all(|t| t.len() <= p.capacity()) {
-                best = best.min(tour_cost(p, c, &trips));
+            if fits {
+                total += cost(at, Node::Basket) + p.dwell() + cost(Node::Basket, Node::Home);
+                best = best.min(total);
             }
         }
     };
