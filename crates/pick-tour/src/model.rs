@@ -69,6 +69,27 @@ impl CostMatrix {
         })
     }
 
+    /// A matrix for `balls` balls with `cost(from, to)` for every leg between two different
+    /// nodes (the diagonal stays `+inf`; it is never used).
+    ///
+    /// # Errors
+    /// [`TourError::TooManyBalls`] above [`MAX_BALLS`]; [`TourError::InvalidCost`] for the
+    /// first NaN, negative or `-inf` cost.
+    pub fn from_fn(
+        balls: usize,
+        mut cost: impl FnMut(Node, Node) -> f64,
+    ) -> Result<Self, TourError> {
+        let mut matrix = Self::new(balls)?;
+        let n = balls + 2;
+        for i in 0..n {
+            for j in (0..n).filter(|&j| j != i) {
+                let (from, to) = (node_of(i), node_of(j));
+                matrix.set(from, to, cost(from, to))?;
+            }
+        }
+        Ok(matrix)
+    }
+
     /// The number of balls the matrix is indexed for.
     #[must_use]
     pub const fn balls(&self) -> usize {
@@ -202,6 +223,28 @@ pub struct Tour {
     pub trips: Vec<Vec<usize>>,
     /// Total time (s): every leg, the dwell at every ball and release, and basket -> home.
     pub total: f64,
+}
+
+impl Tour {
+    /// Every leg of the tour in flying order: home -> the first ball, ..., each trip's last
+    /// ball -> basket, basket -> the next trip's first ball, ..., and finally basket -> home.
+    /// Empty for an empty tour.
+    #[must_use]
+    pub fn legs(&self) -> Vec<(Node, Node)> {
+        let mut legs = Vec::new();
+        for (k, trip) in self.trips.iter().enumerate() {
+            let mut at = if k == 0 { Node::Home } else { Node::Basket };
+            for &b in trip {
+                legs.push((at, Node::Ball(b)));
+                at = Node::Ball(b);
+            }
+            legs.push((at, Node::Basket));
+        }
+        if !legs.is_empty() {
+            legs.push((Node::Basket, Node::Home));
+        }
+        legs
+    }
 }
 
 /// The total time (s) of `trips`: trip 0 starts at home, every later trip at the basket, every

@@ -239,3 +239,64 @@ fn exact_refuses_more_than_its_limit_and_options_are_bounded() {
     ));
     assert_eq!(o.with_restarts(0).unwrap().restarts(), 0);
 }
+
+#[test]
+fn from_fn_fills_every_leg_and_refuses_a_nan() {
+    let c = CostMatrix::from_fn(2, |from, to| match (from, to) {
+        (Node::Basket, Node::Home) => 0.0,
+        (_, Node::Home) => f64::INFINITY,
+        _ => 1.5,
+    })
+    .unwrap();
+    // Stored exactly as given.
+    assert_eq!(
+        c.cost(Node::Ball(0), Node::Ball(1)).unwrap().to_bits(),
+        1.5f64.to_bits()
+    );
+    assert!(c.cost(Node::Ball(0), Node::Home).unwrap().is_infinite());
+    assert!(c.cost(Node::Ball(0), Node::Ball(0)).unwrap().is_infinite());
+    let err = CostMatrix::from_fn(2, |from, to| {
+        if (from, to) == (Node::Ball(1), Node::Basket) {
+            f64::NAN
+        } else {
+            1.0
+        }
+    })
+    .unwrap_err();
+    assert!(matches!(
+        err,
+        TourError::InvalidCost {
+            from: Node::Ball(1),
+            to: Node::Basket,
+            ..
+        }
+    ));
+}
+
+#[test]
+fn legs_list_the_tour_in_flying_order() {
+    let tour = pick_tour::Tour {
+        trips: vec![vec![2, 0], vec![1]],
+        total: 0.0,
+    };
+    let b = Node::Ball;
+    assert_eq!(
+        tour.legs(),
+        vec![
+            (Node::Home, b(2)),
+            (b(2), b(0)),
+            (b(0), Node::Basket),
+            (Node::Basket, b(1)),
+            (b(1), Node::Basket),
+            (Node::Basket, Node::Home),
+        ]
+    );
+    assert!(
+        pick_tour::Tour {
+            trips: vec![],
+            total: 0.0
+        }
+        .legs()
+        .is_empty()
+    );
+}
