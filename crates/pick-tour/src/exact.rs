@@ -66,20 +66,15 @@ pub fn exact(p: &TourProblem, c: &CostMatrix) -> Result<Tour, TourError> {
     for s in 1..=full {
         let low = s & s.wrapping_neg();
         let rest = s ^ low;
-        // Every submask of `rest` (including 0), largest first; bounded by 2^|rest|.
-        let mut sub = rest;
-        loop {
+        // The trip holding `low` takes up to cap - 1 more balls of `rest`.
+        for_each_subset(rest, cap - 1, |sub| {
             let t = sub | low;
             let cand = trip_basket[t] + g[s ^ t];
             if cand < g[s] {
                 g[s] = cand;
                 choice[s] = t;
             }
-            if sub == 0 {
-                break;
-            }
-            sub = (sub - 1) & rest;
-        }
+        });
     }
     let mut best = (f64::INFINITY, 0usize);
     for t in 1..=full {
@@ -101,6 +96,46 @@ pub fn exact(p: &TourProblem, c: &CostMatrix) -> Result<Tour, TourError> {
     }
     let total = evaluate(p, c, &trips)?;
     Ok(Tour { trips, total })
+}
+
+/// Calls `f` on every subset of `set` with at most `max` elements (the empty one first), in
+/// a fixed order: every submask when `max` covers `set` (2^|set| calls), else by size with
+/// Gosper's hack over the positions of `set`'s bits (sum of C(|set|, k) for k <= max calls).
+fn for_each_subset(set: usize, max: usize, mut f: impl FnMut(usize)) {
+    let m = set.count_ones() as usize;
+    if max >= m {
+        let mut sub = set;
+        loop {
+            f(sub);
+            if sub == 0 {
+                return;
+            }
+            sub = (sub - 1) & set;
+        }
+    }
+    let mut bits = [0usize; EXACT_MAX_BALLS];
+    let mut rest = set;
+    for slot in bits.iter_mut().take(m) {
+        *slot = rest & rest.wrapping_neg();
+        rest ^= *slot;
+    }
+    f(0);
+    for k in 1..=max {
+        // The k-subsets of m positions in increasing order: C(m, k) steps.
+        let mut x: usize = (1 << k) - 1;
+        while x < (1 << m) {
+            let mut mask = 0;
+            let mut y = x;
+            while y != 0 {
+                mask |= bits[y.trailing_zeros() as usize];
+                y &= y - 1;
+            }
+            f(mask);
+            let low = x & x.wrapping_neg();
+            let ripple = x + low;
+            x = (((ripple ^ x) >> 2) / low) | ripple;
+        }
+    }
 }
 
 /// The cheapest visiting order of `trip` from `start` (a dense index) back to the basket,
@@ -210,5 +245,34 @@ impl<'a> Paths<'a> {
         }
         order.reverse();
         order
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::for_each_subset;
+
+    /// Every subset of at most `max` elements exactly once, checked against a filter over all
+    /// masks.
+    #[test]
+    fn for_each_subset_visits_each_small_subset_once() {
+        for set in [
+            0usize,
+            0b1,
+            0b1011_0110,
+            0b1111_1111_1111,
+            0b1000_0000_0001_0101,
+        ] {
+            for max in 0..=13 {
+                let mut seen = Vec::new();
+                for_each_subset(set, max, |s| seen.push(s));
+                let mut expected: Vec<usize> = (0..=set)
+                    .filter(|&s| s & !set == 0 && s.count_ones() as usize <= max)
+                    .collect();
+                seen.sort_unstable();
+                expected.sort_unstable();
+                assert_eq!(seen, expected, "set {set:b} max {max}");
+            }
+        }
     }
 }

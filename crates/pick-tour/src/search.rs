@@ -388,6 +388,30 @@ impl<'a> Routes<'a> {
         self.two_opt_or_opt(k, trip)
     }
 
+    /// A lower bound on the cost of `trip` at position `k` in any order: every ball is
+    /// entered from the start or another of its balls, and one of its balls flies to the
+    /// basket, so each of those legs costs at least its cheapest choice (`len^2` steps, against
+    /// Held-Karp's `2^len len^2`: most candidate moves are refused here). Empty: 0.
+    fn lower_bound(&self, k: usize, trip: &[usize]) -> f64 {
+        if trip.is_empty() {
+            return 0.0;
+        }
+        let start = Self::start(k);
+        let mut bound = 0.0;
+        let mut out = f64::INFINITY;
+        for &b in trip {
+            let into = trip
+                .iter()
+                .filter(|&&x| x != b)
+                .map(|&x| self.c.at(ball_index(x), ball_index(b)))
+                .fold(self.c.at(start, ball_index(b)), f64::min);
+            bound += into;
+            out = out.min(self.c.at(ball_index(b), BASKET));
+        }
+        // Cast: trip lengths are <= MAX_BALLS, exact in f64.
+        bound + out + self.p.dwell() * (trip.len() + 1) as f64
+    }
+
     /// 2-opt and or-opt on a long trip at position `k`, first improvement, until neither
     /// improves: every accepted move lowers the cost by more than the tolerance, and the rounds
     /// are bounded by `len^3`.
@@ -438,12 +462,16 @@ impl<'a> Routes<'a> {
     /// Replaces trips `a` and `b` (`a != b`) by the best orders of `ta` and `tb` if that is
     /// cheaper; an emptied trip is removed (never trip 0: callers keep it non-empty).
     fn try_pair(&mut self, a: usize, b: usize, ta: Vec<usize>, tb: Vec<usize>) -> bool {
+        let old = self.costs[a] + self.costs[b];
+        if !improves(self.lower_bound(a, &ta) + self.lower_bound(b, &tb), old) {
+            return false;
+        }
         let (ca, ta) = self.optimise(a, ta);
         if ca.is_infinite() && self.costs[a].is_finite() {
             return false;
         }
         let (cb, tb) = self.optimise(b, tb);
-        if !improves(ca + cb, self.costs[a] + self.costs[b]) {
+        if !improves(ca + cb, old) {
             return false;
         }
         self.trips[a] = ta;
@@ -674,4 +702,43 @@ fn sorted(trip: &[usize]) -> Vec<usize> {
     let mut v = trip.to_vec();
     v.sort_unstable();
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{ChaCha8Rng, Routes, TripCache, below};
+    use crate::{CostMatrix, Node, TourProblem};
+    use rand_core::{RngCore, SeedableRng};
+
+    /// The pruning bound never exceeds the best order's cost (else moves would be lost).
+    #[test]
+    fn lower_bound_never_exceeds_the_best_trip_order() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for round in 0..50 {
+            let balls = 3 + round % 7;
+            let mut draw = || {
+                // Casts: a 20-bit integer, exact in f64.
+                let u = (rng.next_u64() >> 44) as f64 / f64::from(1u32 << 20);
+                if u < 0.1 { f64::INFINITY } else { 10.0 * u }
+            };
+            let c = CostMatrix::from_fn(balls, |_, to| if to == Node::Home { 0.0 } else { draw() })
+                .unwrap();
+            let p = TourProblem::new(balls)
+                .unwrap()
+                .with_capacity(balls)
+                .unwrap()
+                .with_dwell(0.1)
+                .unwrap();
+            let cache = TripCache::default();
+            let routes = Routes::new(&p, &c, &cache, vec![(0..balls).collect()]);
+            let mut pick = ChaCha8Rng::seed_from_u64(round as u64);
+            for k in [0, 1] {
+                let len = 1 + below(&mut pick, balls);
+                let trip: Vec<usize> = (0..len).collect();
+                let bound = routes.lower_bound(k, &trip);
+                let (best, _) = routes.optimise(k, trip);
+                assert!(bound <= best, "round {round}: bound {bound} > best {best}");
+            }
+        }
+    }
 }
