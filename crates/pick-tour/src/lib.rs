@@ -11,7 +11,7 @@ pub use exact::{EXACT_MAX_BALLS, exact};
 pub use model::{CostMatrix, MAX_BALLS, MAX_DWELL, Node, Tour, TourProblem, evaluate};
 pub use nearest::nearest_neighbour;
 pub use search::{
-    IMPROVEMENT_TOLERANCE, MAX_CACHED_TRIPS, MAX_KICK, MAX_PASSES, MAX_RESTARTS,
+    IMPROVEMENT_TOLERANCE, MAX_CACHED_TRIPS, MAX_KICK, MAX_PASSES, MAX_RESTARTS, NEIGHBOURS,
     OR_OPT_MAX_SEGMENT, SearchOptions, TRIP_EXACT_MAX, local_search,
 };
 

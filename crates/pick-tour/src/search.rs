@@ -23,6 +23,10 @@ pub const MAX_KICK: usize = 1_000;
 pub const TRIP_EXACT_MAX: usize = 8;
 /// Most short-trip orders the local search keeps (cleared when full: bounds its memory).
 pub const MAX_CACHED_TRIPS: usize = 1 << 20;
+/// How many nearest balls of each ball the local search pairs it with (savings joins and
+/// the trips the moves between trips try); with at most `NEIGHBOURS + 1` balls every pair is
+/// tried.
+pub const NEIGHBOURS: usize = 16;
 /// Longest run of consecutive balls an or-opt move carries inside a trip.
 pub const OR_OPT_MAX_SEGMENT: usize = 3;
 /// A move is taken only if it lowers the time by more than this fraction of it (at least
@@ -141,12 +145,15 @@ pub fn local_search(
             total: 0.0,
         });
     }
-    let mut starts = vec![savings_trips(p, c)];
+    let shared = Shared {
+        cache: TripCache::default(),
+        near: neighbours(c, p.balls()),
+    };
+    let mut starts = vec![savings_trips(p, c, &shared.near)];
     starts.extend(greedy_trips(p, c));
-    let cache = TripCache::default();
     let mut best: Option<Routes> = None;
     for trips in starts {
-        let mut routes = Routes::new(p, c, &cache, trips);
+        let mut routes = Routes::new(p, c, &shared, trips);
         routes.descend(opts.max_passes);
         if best
             .as_ref()
@@ -191,16 +198,32 @@ fn below(rng: &mut ChaCha8Rng, n: usize) -> usize {
     ((u128::from(rng.next_u64()) * n as u128) >> 64) as usize
 }
 
-/// Clarke-Wright savings for asymmetric costs: one round trip per ball, then joins by
-/// decreasing saving while the capacity allows; the route cheapest to start from home (against
-/// from the basket) becomes trip 0. A join that removes a `+inf` leg ranks first.
-fn savings_trips(p: &TourProblem, c: &CostMatrix) -> Vec<Vec<usize>> {
+/// The [`NEIGHBOURS`] balls nearest each ball (by the round trip `c(i, j) + c(j, i)`, then
+/// by index): the only joins the savings start considers and, through the trips holding them,
+/// the only trip pairs the moves between trips try.
+fn neighbours(c: &CostMatrix, balls: usize) -> Vec<Vec<usize>> {
+    (0..balls)
+        .map(|i| {
+            let round =
+                |j: usize| c.at(ball_index(i), ball_index(j)) + c.at(ball_index(j), ball_index(i));
+            let mut others: Vec<usize> = (0..balls).filter(|&j| j != i).collect();
+            others.sort_by(|&x, &y| round(x).total_cmp(&round(y)).then(x.cmp(&y)));
+            others.truncate(NEIGHBOURS);
+            others
+        })
+        .collect()
+}
+
+/// Clarke-Wright savings for asymmetric costs: one round trip per ball, then joins (to one of
+/// the ball's [`NEIGHBOURS`]) by decreasing saving while the capacity allows; the route
+/// cheapest to start from home (against from the basket) becomes trip 0. A join that removes a `+inf` leg ranks first.
+fn savings_trips(p: &TourProblem, c: &CostMatrix, near: &[Vec<usize>]) -> Vec<Vec<usize>> {
     let n = p.balls();
     let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
-    for i in 0..n {
-        for j in 0..n {
+    for (i, near_i) in near.iter().enumerate() {
+        for &j in near_i {
             let link = c.at(ball_index(i), ball_index(j));
-            if i == j || link.is_infinite() {
+            if link.is_infinite() {
                 continue;
             }
             let (out, back) = (c.at(ball_index(i), BASKET), c.at(BASKET, ball_index(j)));
@@ -286,6 +309,14 @@ impl std::hash::Hasher for TripHasher {
 /// Builds [`TripHasher`]s.
 type BuildTripHasher = std::hash::BuildHasherDefault<TripHasher>;
 
+/// What every copy of one search shares.
+struct Shared {
+    /// Best orders of the short trips seen so far.
+    cache: TripCache,
+    /// Each ball's nearest balls ([`neighbours`]).
+    near: Vec<Vec<usize>>,
+}
+
 /// A tour under search: trips (trip 0 from home) and each trip's cost. Every trip is kept in
 /// its best order found ([`Routes::optimise`]), so the moves between trips change which balls a
 /// trip holds and the order follows.
@@ -293,8 +324,8 @@ type BuildTripHasher = std::hash::BuildHasherDefault<TripHasher>;
 struct Routes<'a> {
     p: &'a TourProblem,
     c: &'a CostMatrix,
-    /// Best orders of the short trips seen so far, shared by every copy of the search.
-    cache: &'a TripCache,
+    /// The trip cache and the neighbour lists, shared by every copy of the search.
+    shared: &'a Shared,
     trips: Vec<Vec<usize>>,
     costs: Vec<f64>,
     /// Trips changed since their moves were last tried (don't-look bits): a sweep tries only
@@ -306,13 +337,13 @@ impl<'a> Routes<'a> {
     fn new(
         p: &'a TourProblem,
         c: &'a CostMatrix,
-        cache: &'a TripCache,
+        shared: &'a Shared,
         trips: Vec<Vec<usize>>,
     ) -> Self {
         let mut routes = Self {
             p,
             c,
-            cache,
+            shared,
             trips,
             costs: Vec::new(),
             dirty: Vec::new(),
@@ -361,7 +392,7 @@ impl<'a> Routes<'a> {
             // the order given, so a cached answer is the answer).
             let set = sorted(&trip);
             let key = trip_key(Self::start(k), &set);
-            let mut cache = self.cache.borrow_mut();
+            let mut cache = self.shared.cache.borrow_mut();
             if let Some(&(cost, order)) = cache.get(&key) {
                 return (
                     cost,
@@ -388,28 +419,51 @@ impl<'a> Routes<'a> {
         self.two_opt_or_opt(k, trip)
     }
 
-    /// A lower bound on the cost of `trip` at position `k` in any order: every ball is
-    /// entered from the start or another of its balls, and one of its balls flies to the
-    /// basket, so each of those legs costs at least its cheapest choice (`len^2` steps, against
-    /// Held-Karp's `2^len len^2`: most candidate moves are refused here). Empty: 0.
+    /// A lower bound on the cost of `trip` at position `k` in any order, the largest of
+    /// three. A trip's legs are one from the start, one to the basket and `len - 1` between
+    /// its balls. (1) Every ball is entered from the start or another ball of the trip, and
+    /// one ball flies to the basket. (2) Every ball leaves to another ball or the basket, and
+    /// the start flies to one ball. (3) The cheapest leg from the start, the cheapest to the
+    /// basket, and the `len - 1` smallest of the balls' cheapest in-legs from other balls (or
+    /// of their out-legs to other balls). Each leg costs at least its cheapest choice (`len^2`
+    /// steps, against Held-Karp's `2^len len^2`: many candidate moves are refused here).
+    /// Empty: 0.
     fn lower_bound(&self, k: usize, trip: &[usize]) -> f64 {
         if trip.is_empty() {
             return 0.0;
         }
         let start = Self::start(k);
-        let mut bound = 0.0;
-        let mut out = f64::INFINITY;
+        let (mut from_start, mut to_basket) = (f64::INFINITY, f64::INFINITY);
+        let (mut into, mut out) = (Smallest::default(), Smallest::default());
+        let (mut into_or_start, mut out_or_basket) = (0.0, 0.0);
         for &b in trip {
-            let into = trip
-                .iter()
-                .filter(|&&x| x != b)
-                .map(|&x| self.c.at(ball_index(x), ball_index(b)))
-                .fold(self.c.at(start, ball_index(b)), f64::min);
-            bound += into;
-            out = out.min(self.c.at(ball_index(b), BASKET));
+            let bi = ball_index(b);
+            let others = || {
+                trip.iter()
+                    .filter(move |&&x| x != b)
+                    .map(|&x| ball_index(x))
+            };
+            let (b_start, b_basket) = (self.c.at(start, bi), self.c.at(bi, BASKET));
+            let b_into = others()
+                .map(|x| self.c.at(x, bi))
+                .fold(f64::INFINITY, f64::min);
+            let b_out = others()
+                .map(|x| self.c.at(bi, x))
+                .fold(f64::INFINITY, f64::min);
+            into.add(b_into);
+            out.add(b_out);
+            into_or_start += b_into.min(b_start);
+            out_or_basket += b_out.min(b_basket);
+            from_start = from_start.min(b_start);
+            to_basket = to_basket.min(b_basket);
         }
+        let ends = from_start + to_basket;
+        let bound = (into_or_start + to_basket)
+            .max(out_or_basket + from_start)
+            .max(ends + into.all_but_largest())
+            .max(ends + out.all_but_largest());
         // Cast: trip lengths are <= MAX_BALLS, exact in f64.
-        bound + out + self.p.dwell() * (trip.len() + 1) as f64
+        bound + self.p.dwell() * (trip.len() + 1) as f64
     }
 
     /// 2-opt and or-opt on a long trip at position `k`, first improvement, until neither
@@ -506,15 +560,16 @@ impl<'a> Routes<'a> {
         let mut any = false;
         let mut a = 0;
         while a < self.trips.len() {
-            let mut b = 0;
-            while b < self.trips.len() && a < self.trips.len() {
-                if a != b && (self.dirty[a] || self.dirty[b]) {
+            // An earlier move may have renumbered the trips: the list is then only a set of
+            // candidate pairs, each still a valid move.
+            for b in self.near_trips(a) {
+                let (len, a_ok) = (self.trips.len(), a < self.trips.len());
+                if a_ok && b < len && a != b && (self.dirty[a] || self.dirty[b]) {
                     any |= self.relocate(a, b, cap) || self.swap(a, b) || self.tails(a, b, cap);
                     if a < b && b < self.trips.len() {
                         any |= self.merge(a, b, cap);
                     }
                 }
-                b += 1;
             }
             if a < self.trips.len() && self.dirty[a] && !self.split(a) {
                 self.dirty[a] = false;
@@ -524,6 +579,24 @@ impl<'a> Routes<'a> {
             a += 1;
         }
         any
+    }
+
+    /// The other trips holding a neighbour of a ball of trip `a`, in increasing order.
+    fn near_trips(&self, a: usize) -> Vec<usize> {
+        let mut trip_of = vec![0; self.p.balls()];
+        for (k, trip) in self.trips.iter().enumerate() {
+            for &b in trip {
+                trip_of[b] = k;
+            }
+        }
+        let mut near: Vec<usize> = self.trips[a]
+            .iter()
+            .flat_map(|&x| self.shared.near[x].iter().map(|&y| trip_of[y]))
+            .filter(|&k| k != a)
+            .collect();
+        near.sort_unstable();
+        near.dedup();
+        near
     }
 
     /// Moves one ball of trip `a` into trip `b` (at its cheapest insertion point; the order is
@@ -697,6 +770,33 @@ impl<'a> Routes<'a> {
     }
 }
 
+/// The sum of all values added but the largest (0 for one value), `+inf` if two are `+inf`.
+#[derive(Default)]
+struct Smallest {
+    sum: f64,
+    largest: f64,
+    infinite: usize,
+}
+
+impl Smallest {
+    fn add(&mut self, value: f64) {
+        if value.is_infinite() {
+            self.infinite += 1;
+        } else {
+            self.sum += value;
+            self.largest = self.largest.max(value);
+        }
+    }
+
+    fn all_but_largest(&self) -> f64 {
+        match self.infinite {
+            0 => self.sum - self.largest,
+            1 => self.sum,
+            _ => f64::INFINITY,
+        }
+    }
+}
+
 /// The balls of a trip in increasing order.
 fn sorted(trip: &[usize]) -> Vec<usize> {
     let mut v = trip.to_vec();
@@ -706,7 +806,7 @@ fn sorted(trip: &[usize]) -> Vec<usize> {
 
 #[cfg(test)]
 mod tests {
-    use super::{ChaCha8Rng, Routes, TripCache, below};
+    use super::{ChaCha8Rng, Routes, Shared, TripCache, below, neighbours};
     use crate::{CostMatrix, Node, TourProblem};
     use rand_core::{RngCore, SeedableRng};
 
@@ -729,8 +829,11 @@ mod tests {
                 .unwrap()
                 .with_dwell(0.1)
                 .unwrap();
-            let cache = TripCache::default();
-            let routes = Routes::new(&p, &c, &cache, vec![(0..balls).collect()]);
+            let shared = Shared {
+                cache: TripCache::default(),
+                near: neighbours(&c, balls),
+            };
+            let routes = Routes::new(&p, &c, &shared, vec![(0..balls).collect()]);
             let mut pick = ChaCha8Rng::seed_from_u64(round as u64);
             for k in [0, 1] {
                 let len = 1 + below(&mut pick, balls);
