@@ -145,10 +145,7 @@ pub fn local_search(
             total: 0.0,
         });
     }
-    let shared = Shared {
-        cache: TripCache::default(),
-        near: neighbours(c, p.balls()),
-    };
+    let shared = Shared::new(c, p.balls());
     let mut starts = vec![savings_trips(p, c, &shared.near)];
     starts.extend(greedy_trips(p, c));
     let mut best: Option<Routes> = None;
@@ -317,6 +314,15 @@ struct Shared {
     near: Vec<Vec<usize>>,
 }
 
+impl Shared {
+    fn new(c: &CostMatrix, balls: usize) -> Self {
+        Self {
+            cache: TripCache::default(),
+            near: neighbours(c, balls),
+        }
+    }
+}
+
 /// A tour under search: trips (trip 0 from home) and each trip's cost. Every trip is kept in
 /// its best order found ([`Routes::optimise`]), so the moves between trips change which balls a
 /// trip holds and the order follows.
@@ -358,7 +364,7 @@ impl<'a> Routes<'a> {
         let (costs, trips) = trips
             .into_iter()
             .enumerate()
-            .map(|(k, t)| self.optimise(k, t))
+            .map(|(k, t)| self.arrange(k, t))
             .unzip();
         self.costs = costs;
         self.trips = trips;
@@ -380,9 +386,29 @@ impl<'a> Routes<'a> {
         trip_cost(self.p, self.c, Self::start(k), trip)
     }
 
-    /// `trip` at position `k` in its best order and that order's cost: exact (Held-Karp) up to
-    /// [`TRIP_EXACT_MAX`] balls, else 2-opt and or-opt from the given order. An empty trip
-    /// costs nothing.
+    /// `trip` at position `k` ordered as well as the search orders a trip it keeps: exact up
+    /// to [`TRIP_EXACT_MAX`] balls ([`Routes::optimise`]), else 2-opt and or-opt from the
+    /// given order.
+    fn arrange(&self, k: usize, trip: Vec<usize>) -> (f64, Vec<usize>) {
+        let (cost, trip) = self.optimise(k, trip);
+        self.settle(k, cost, trip)
+    }
+
+    /// A trip the search has just accepted at position `k` with `cost`: a long one (over
+    /// [`TRIP_EXACT_MAX`] balls) is improved by 2-opt and or-opt, a short one is already in
+    /// its best order.
+    fn settle(&self, k: usize, cost: f64, trip: Vec<usize>) -> (f64, Vec<usize>) {
+        if trip.len() > TRIP_EXACT_MAX {
+            self.two_opt_or_opt(k, trip)
+        } else {
+            (cost, trip)
+        }
+    }
+
+    /// A candidate trip at position `k` and its cost: in its best order (Held-Karp, cached)
+    /// up to [`TRIP_EXACT_MAX`] balls; a longer one as given (it is improved by
+    /// [`Routes::settle`] only once a move is accepted: 2-opt on every candidate of every
+    /// move would cost `len^3` each). An empty trip costs nothing.
     fn optimise(&self, k: usize, trip: Vec<usize>) -> (f64, Vec<usize>) {
         if trip.is_empty() {
             return (0.0, trip);
@@ -416,7 +442,18 @@ impl<'a> Routes<'a> {
             cache.insert(key, (cost, packed));
             return (cost, order);
         }
-        self.two_opt_or_opt(k, trip)
+        (self.cost_as(k, &trip), trip)
+    }
+
+    /// A bound below the cost [`Routes::optimise`] gives `trip` at position `k`: the
+    /// [`Routes::lower_bound`] of a short trip, the exact cost of a long one as ordered (O(len),
+    /// cheaper than the bound's O(len^2)).
+    fn quick_bound(&self, k: usize, trip: &[usize]) -> f64 {
+        if trip.len() > TRIP_EXACT_MAX {
+            self.cost_as(k, trip)
+        } else {
+            self.lower_bound(k, trip)
+        }
     }
 
     /// A lower bound on the cost of `trip` at position `k` in any order, the largest of
@@ -467,39 +504,89 @@ impl<'a> Routes<'a> {
     }
 
     /// 2-opt and or-opt on a long trip at position `k`, first improvement, until neither
-    /// improves: every accepted move lowers the cost by more than the tolerance, and the rounds
-    /// are bounded by `len^3`.
+    /// improves. Each candidate is priced in O(1) from prefix sums of the path's legs forwards
+    /// and backwards (a reversed run flies its legs the other way: costs are asymmetric), or in
+    /// O(len) when a `+inf` leg makes the difference undefined (or the trip itself costs
+    /// `+inf`, where every difference is lost); an accepted move is re-priced
+    /// from scratch. Every accepted move lowers the cost by more than the tolerance, and the
+    /// rounds are bounded by `len^3`.
     fn two_opt_or_opt(&self, k: usize, mut trip: Vec<usize>) -> (f64, Vec<usize>) {
         let len = trip.len();
         let mut cost = self.cost_as(k, &trip);
+        let c = |i: usize, j: usize| self.c.at(i, j);
         for _ in 0..len * len * len {
-            let mut improved = false;
+            // The path P: start, the balls, the basket; F and R: prefix sums of its legs
+            // flown forwards and backwards.
+            let path: Vec<usize> = std::iter::once(Self::start(k))
+                .chain(trip.iter().map(|&b| ball_index(b)))
+                .chain(std::iter::once(BASKET))
+                .collect();
+            let (mut fwd, mut bwd) = (vec![0.0; path.len()], vec![0.0; path.len()]);
+            for m in 1..path.len() {
+                fwd[m] = fwd[m - 1] + c(path[m - 1], path[m]);
+                bwd[m] = bwd[m - 1] + c(path[m], path[m - 1]);
+            }
+            let priced = |delta: f64, t: &dyn Fn() -> Vec<usize>| {
+                if delta.is_nan() || cost.is_infinite() {
+                    self.cost_as(k, &t())
+                } else {
+                    cost + delta
+                }
+            };
+            let mut accepted: Option<Vec<usize>> = None;
             'search: for i in 0..len {
+                let x = i + 1;
                 for j in i + 1..len {
-                    let mut t = trip.clone();
-                    t[i..=j].reverse();
-                    let ct = self.cost_as(k, &t);
-                    if improves(ct, cost) {
-                        (cost, trip, improved) = (ct, t, true);
+                    // Reverse trip[i..=j] = path[x..=y].
+                    let y = j + 1;
+                    let delta = c(path[x - 1], path[y]) + c(path[x], path[y + 1])
+                        - c(path[x - 1], path[x])
+                        - c(path[y], path[y + 1])
+                        + (bwd[y] - bwd[x])
+                        - (fwd[y] - fwd[x]);
+                    let reversed = || {
+                        let mut t = trip.clone();
+                        t[i..=j].reverse();
+                        t
+                    };
+                    if improves(priced(delta, &reversed), cost) {
+                        accepted = Some(reversed());
                         break 'search;
                     }
                 }
                 for seg in 1..=OR_OPT_MAX_SEGMENT.min(len - i) {
+                    // Move trip[i..i + seg] = path[x..=y] to position `to` of the rest.
+                    let y = i + seg;
+                    let removed = c(path[x - 1], path[y + 1])
+                        - c(path[x - 1], path[x])
+                        - c(path[y], path[y + 1]);
                     for to in (0..=len - seg).filter(|&to| to != i) {
-                        let mut t = trip.clone();
-                        let run: Vec<usize> = t.drain(i..i + seg).collect();
-                        t.splice(to..to, run);
-                        let ct = self.cost_as(k, &t);
-                        if improves(ct, cost) {
-                            (cost, trip, improved) = (ct, t, true);
+                        let (u, v) = if to < i {
+                            (path[to], path[to + 1])
+                        } else {
+                            (path[to + seg], path[to + seg + 1])
+                        };
+                        let delta = removed + c(u, path[x]) + c(path[y], v) - c(u, v);
+                        let moved = || {
+                            let mut t = trip.clone();
+                            let run: Vec<usize> = t.drain(i..i + seg).collect();
+                            t.splice(to..to, run);
+                            t
+                        };
+                        if improves(priced(delta, &moved), cost) {
+                            accepted = Some(moved());
                             break 'search;
                         }
                     }
                 }
             }
-            if !improved {
+            let Some(t) = accepted else { break };
+            let exact = self.cost_as(k, &t);
+            if !improves(exact, cost) {
+                // The O(1) price was off by round-off: stop rather than cycle.
                 break;
             }
+            (cost, trip) = (exact, t);
         }
         (cost, trip)
     }
@@ -517,7 +604,7 @@ impl<'a> Routes<'a> {
     /// cheaper; an emptied trip is removed (never trip 0: callers keep it non-empty).
     fn try_pair(&mut self, a: usize, b: usize, ta: Vec<usize>, tb: Vec<usize>) -> bool {
         let old = self.costs[a] + self.costs[b];
-        if !improves(self.lower_bound(a, &ta) + self.lower_bound(b, &tb), old) {
+        if !improves(self.quick_bound(a, &ta) + self.quick_bound(b, &tb), old) {
             return false;
         }
         let (ca, ta) = self.optimise(a, ta);
@@ -528,6 +615,7 @@ impl<'a> Routes<'a> {
         if !improves(ca + cb, old) {
             return false;
         }
+        let ((ca, ta), (cb, tb)) = (self.settle(a, ca, ta), self.settle(b, cb, tb));
         self.trips[a] = ta;
         self.trips[b] = tb;
         self.costs[a] = ca;
@@ -608,19 +696,38 @@ impl<'a> Routes<'a> {
         for i in 0..self.trips[a].len() {
             let mut ta = self.trips[a].clone();
             let ball = ta.remove(i);
-            let tb = (0..=self.trips[b].len())
-                .map(|to| {
-                    let mut tb = self.trips[b].clone();
-                    tb.insert(to, ball);
-                    tb
-                })
-                .min_by(|x, y| self.cost_as(b, x).total_cmp(&self.cost_as(b, y)))
-                .unwrap_or_else(|| vec![ball]);
+            let mut tb = self.trips[b].clone();
+            tb.insert(self.cheapest_insertion(b, ball), ball);
             if self.try_pair(a, b, ta, tb) {
                 return true;
             }
         }
         false
+    }
+
+    /// Where inserting `ball` into trip `b` adds the least: each position priced in O(1) as
+    /// `c(u, ball) + c(ball, v) - c(u, v)` (the first on a tie; `+inf` legs price as `+inf`).
+    fn cheapest_insertion(&self, b: usize, ball: usize) -> usize {
+        let path: Vec<usize> = std::iter::once(Self::start(b))
+            .chain(self.trips[b].iter().map(|&x| ball_index(x)))
+            .chain(std::iter::once(BASKET))
+            .collect();
+        let bi = ball_index(ball);
+        let price = |to: usize| {
+            let (u, v) = (path[to], path[to + 1]);
+            let old = self.c.at(u, v);
+            let new = self.c.at(u, bi) + self.c.at(bi, v);
+            if new.is_infinite() {
+                f64::INFINITY
+            } else if old.is_infinite() {
+                f64::NEG_INFINITY
+            } else {
+                new - old
+            }
+        };
+        (0..path.len() - 1)
+            .min_by(|&x, &y| price(x).total_cmp(&price(y)).then(x.cmp(&y)))
+            .unwrap_or(0)
     }
 
     /// Swaps one ball of trip `a` with one of trip `b`.
@@ -694,6 +801,7 @@ impl<'a> Routes<'a> {
             let (ch, head) = self.optimise(a, self.trips[a][..i].to_vec());
             let (ct, tail) = self.optimise(1, self.trips[a][i..].to_vec());
             if improves(ch + ct, self.costs[a]) {
+                let ((ch, head), (ct, tail)) = (self.settle(a, ch, head), self.settle(1, ct, tail));
                 self.trips[a] = head;
                 self.costs[a] = ch;
                 self.dirty[a] = true;
@@ -715,6 +823,7 @@ impl<'a> Routes<'a> {
             let (c0, t0) = self.optimise(k, self.trips[0].clone());
             let (ck, tk) = self.optimise(0, self.trips[k].clone());
             if improves(c0 + ck, self.costs[0] + self.costs[k]) {
+                let ((c0, t0), (ck, tk)) = (self.settle(k, c0, t0), self.settle(0, ck, tk));
                 self.trips[0] = tk;
                 self.trips[k] = t0;
                 self.costs[0] = ck;
@@ -728,10 +837,10 @@ impl<'a> Routes<'a> {
     }
 
     /// `moves` random relocations (into any trip with room, or a new trip) or swaps, then
-    /// every trip reordered.
+    /// every changed trip reordered.
     fn kick(&mut self, rng: &mut ChaCha8Rng, moves: usize) {
         let cap = self.p.capacity();
-        let before: BTreeSet<Vec<usize>> = self.trips.iter().map(|t| sorted(t)).collect();
+        let before: BTreeSet<Vec<usize>> = self.trips.iter().cloned().collect();
         for _ in 0..moves {
             let a = below(rng, self.trips.len());
             let i = below(rng, self.trips[a].len());
@@ -760,13 +869,21 @@ impl<'a> Routes<'a> {
             // Trip 0 never empties (guarded above), so it stays trip 0.
             self.trips.retain(|t| !t.is_empty());
         }
-        self.reorder_all();
-        // Only the trips the kick changed need their moves tried again (trip 0 stays trip 0).
-        self.dirty = self
-            .trips
-            .iter()
-            .map(|t| !before.contains(&sorted(t)))
-            .collect();
+        // Only the trips the kick changed are reordered and need their moves tried again
+        // (trip 0 stays trip 0, so an unchanged trip keeps its start and its cost).
+        self.dirty = self.trips.iter().map(|t| !before.contains(t)).collect();
+        let trips = std::mem::take(&mut self.trips);
+        (self.costs, self.trips) = trips
+            .into_iter()
+            .enumerate()
+            .map(|(k, t)| {
+                if self.dirty[k] {
+                    self.arrange(k, t)
+                } else {
+                    (self.cost_as(k, &t), t)
+                }
+            })
+            .unzip();
     }
 }
 
@@ -806,9 +923,32 @@ fn sorted(trip: &[usize]) -> Vec<usize> {
 
 #[cfg(test)]
 mod tests {
-    use super::{ChaCha8Rng, Routes, Shared, TripCache, below, neighbours};
+    use super::{ChaCha8Rng, Routes, Shared, below};
     use crate::{CostMatrix, Node, TourProblem};
     use rand_core::{RngCore, SeedableRng};
+
+    /// One trip's worth of balls (capacity = balls) with `dwell`, and random asymmetric costs
+    /// in [1, 10) s, `impossible` of them `+inf`, basket -> home free.
+    fn random_problem(
+        rng: &mut ChaCha8Rng,
+        balls: usize,
+        impossible: f64,
+        dwell: f64,
+    ) -> (TourProblem, CostMatrix) {
+        let p = TourProblem::new(balls).unwrap();
+        let p = p.with_capacity(balls).unwrap().with_dwell(dwell).unwrap();
+        let c = CostMatrix::from_fn(balls, |_, to| {
+            // Casts: a 20-bit integer, exact in f64.
+            let u = (rng.next_u64() >> 44) as f64 / f64::from(1u32 << 20);
+            match to {
+                Node::Home => 0.0,
+                _ if u < impossible => f64::INFINITY,
+                _ => 1.0 + 9.0 * u,
+            }
+        })
+        .unwrap();
+        (p, c)
+    }
 
     /// The pruning bound never exceeds the best order's cost (else moves would be lost).
     #[test]
@@ -816,23 +956,8 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         for round in 0..50 {
             let balls = 3 + round % 7;
-            let mut draw = || {
-                // Casts: a 20-bit integer, exact in f64.
-                let u = (rng.next_u64() >> 44) as f64 / f64::from(1u32 << 20);
-                if u < 0.1 { f64::INFINITY } else { 10.0 * u }
-            };
-            let c = CostMatrix::from_fn(balls, |_, to| if to == Node::Home { 0.0 } else { draw() })
-                .unwrap();
-            let p = TourProblem::new(balls)
-                .unwrap()
-                .with_capacity(balls)
-                .unwrap()
-                .with_dwell(0.1)
-                .unwrap();
-            let shared = Shared {
-                cache: TripCache::default(),
-                near: neighbours(&c, balls),
-            };
+            let (p, c) = random_problem(&mut rng, balls, 0.1, 0.1);
+            let shared = Shared::new(&c, balls);
             let routes = Routes::new(&p, &c, &shared, vec![(0..balls).collect()]);
             let mut pick = ChaCha8Rng::seed_from_u64(round as u64);
             for k in [0, 1] {
@@ -841,6 +966,42 @@ mod tests {
                 let bound = routes.lower_bound(k, &trip);
                 let (best, _) = routes.optimise(k, trip);
                 assert!(bound <= best, "round {round}: bound {bound} > best {best}");
+            }
+        }
+    }
+
+    /// The O(1) prices of 2-opt and or-opt are right: the result admits no improving
+    /// reversal or run move when each is priced in full.
+    #[test]
+    fn two_opt_or_opt_ends_in_a_local_optimum_priced_in_full() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        for round in 0..20 {
+            let balls = 12 + round % 9;
+            let (p, c) = random_problem(&mut rng, balls, 0.05, 0.0);
+            let shared = Shared::new(&c, balls);
+            let routes = Routes::new(&p, &c, &shared, vec![(0..balls).collect()]);
+            for k in [0, 1] {
+                let (cost, trip) = routes.two_opt_or_opt(k, (0..balls).rev().collect());
+                assert!(cost.to_bits() == routes.cost_as(k, &trip).to_bits());
+                let len = trip.len();
+                for i in 0..len {
+                    for j in i + 1..len {
+                        let mut t = trip.clone();
+                        t[i..=j].reverse();
+                        assert!(
+                            !super::improves(routes.cost_as(k, &t), cost),
+                            "2-opt {i} {j}"
+                        );
+                    }
+                    for seg in 1..=super::OR_OPT_MAX_SEGMENT.min(len - i) {
+                        for to in (0..=len - seg).filter(|&to| to != i) {
+                            let mut t = trip.clone();
+                            let run: Vec<usize> = t.drain(i..i + seg).collect();
+                            t.splice(to..to, run);
+                            assert!(!super::improves(routes.cost_as(k, &t), cost), "or-opt");
+                        }
+                    }
+                }
             }
         }
     }

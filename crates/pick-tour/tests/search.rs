@@ -104,12 +104,21 @@ fn local_search_handles_impossible_legs() {
 
 #[test]
 fn long_trips_beyond_exact_trip_order_are_searched() {
-    // Capacity 12 > TRIP_EXACT_MAX: trips are ordered by 2-opt / or-opt.
-    let c = euclidean(12, 99, [0.0, 0.0]);
-    let p = problem(12, 12);
-    let opt = exact(&p, &c).unwrap().total;
-    let ls = local_search(&p, &c, 1, &SearchOptions::default()).unwrap();
-    assert!(ls.total <= opt * (1.0 + MAX_GAP), "{} vs {opt}", ls.total);
+    // Capacities above TRIP_EXACT_MAX: those trips are ordered by 2-opt / or-opt.
+    for (balls, capacity) in [(10usize, 9usize), (12, 10), (12, 12)] {
+        for asym in [false, true] {
+            let (seed, c) = common::field(balls, capacity, asym, 3);
+            let p = problem(balls, capacity);
+            let opt = exact(&p, &c).unwrap().total;
+            let ls = local_search(&p, &c, seed, &SearchOptions::default()).unwrap();
+            assert!(
+                ls.total <= opt * (1.0 + MAX_GAP),
+                "{balls}/{capacity} asym {asym}: {} vs {opt}",
+                ls.total
+            );
+            assert!((tour_cost(&p, &c, &ls.trips) - ls.total).abs() <= SUM_TOLERANCE * opt);
+        }
+    }
 }
 
 #[test]
