@@ -47,12 +47,20 @@
 //!    without either, the peaks slide between phases, the time scaling (2.) eats most of
 //!    every step and the trust region collapses (3.67 s after 200 iterations); with cuts
 //!    only, 3.408 s after 57 iterations (168 with the jerk limit); with cuts and
-//!    corrections, 3.408 s after about 35 (40 with the jerk limit).
+//!    corrections, 3.408 s after about 35 (40 with the jerk limit). The rounds stop early
+//!    once the time scale that certifies the trial gives back less than a tenth of the
+//!    predicted decrease (`CORRECTION_ENOUGH` in `spline/subproblem.rs`).
 //! 4. **Trust region.** The step is scaled (2.) and accepted when the certified total time
 //!    decreases; `ρ` grows when the decrease is at least `GROW_RATIO` of the predicted one
-//!    and shrinks when it is below `SHRINK_RATIO` or the step is rejected.
+//!    and shrinks when it is below `SHRINK_RATIO`. A rejected step is first shortened
+//!    (halved up to `MAX_BACKTRACKS` times, each try one exact certificate, far cheaper
+//!    than a subproblem) and `ρ` shrinks with it; only when no fraction is accepted does
+//!    `ρ` shrink by `REJECT_FACTOR` for a new subproblem.
 //! 5. **Stop** when the predicted relative decrease falls below
-//!    [`SplineOptions::tolerance`], `ρ` below [`SplineOptions::min_trust_radius`], or at
+//!    [`SplineOptions::tolerance`], when the certified total decreased by less than
+//!    [`SplineOptions::stall_tolerance`] over the last [`SplineOptions::stall_iterations`]
+//!    subproblems (the tail of a first-order method: on experiment 2 the last 18 of 33
+//!    subproblems gained 0.01 %), `ρ` below [`SplineOptions::min_trust_radius`], or at
 //!    [`SplineOptions::max_iterations`] or [`SplineOptions::max_wall_time`]; the best
 //!    certified spline so far is returned in every case ([`StopReason`] says which).
 //!
@@ -112,6 +120,12 @@ const SHRINK_FACTOR: f64 = 0.5;
 /// Factor by which the trust radius shrinks after a rejected step or a solver failure.
 const REJECT_FACTOR: f64 = 0.25;
 
+/// Factor by which a rejected step is shortened before it is certified again.
+const BACKTRACK_FACTOR: f64 = 0.5;
+
+/// Shortened tries of a rejected step before a new subproblem is solved.
+const MAX_BACKTRACKS: usize = 3;
+
 /// Largest trust radius (relative units: `Δh / h`, `Δv / vmax`, `Δa / amax`).
 const MAX_TRUST_RADIUS: f64 = 1.0;
 
@@ -133,7 +147,7 @@ pub struct SplineOptions {
     /// Bound on `clarabel` interior-point iterations per subproblem (>= 1); default 100.
     pub solver_max_iterations: u32,
     /// Interior collocation phases per piece and quantity, on a uniform grid (at most
-    /// [`MAX_COLLOCATION_POINTS`]); default 1. The current extrema are always added.
+    /// [`MAX_COLLOCATION_POINTS`]); default 3. The current extrema are always added.
     pub collocation_points: usize,
     /// Initial trust radius (in (0, 1]); default 0.25.
     pub initial_trust_radius: f64,
@@ -146,6 +160,12 @@ pub struct SplineOptions {
     /// The optimisation stops when a subproblem predicts a relative decrease of the total
     /// time below this (in [0, 1)); default 1e-7.
     pub tolerance: f64,
+    /// The optimisation stops when the certified total time decreased by less than this
+    /// relative amount over the last [`SplineOptions::stall_iterations`] subproblems (in
+    /// [0, 1); 0 switches the rule off); default 1e-4.
+    pub stall_tolerance: f64,
+    /// Window of the stall rule (>= 1 subproblems); default 2.
+    pub stall_iterations: usize,
 }
 
 /// Largest accepted [`SplineOptions::collocation_points`].
@@ -157,11 +177,13 @@ impl Default for SplineOptions {
             max_iterations: 200,
             max_wall_time: None,
             solver_max_iterations: 100,
-            collocation_points: 1,
+            collocation_points: 3,
             initial_trust_radius: 0.25,
             min_trust_radius: 1e-6,
             max_cut_rounds: 4,
             tolerance: 1e-7,
+            stall_tolerance: 1e-4,
+            stall_iterations: 2,
         }
     }
 }
@@ -209,6 +231,12 @@ impl SplineOptions {
         if !(self.tolerance >= 0.0 && self.tolerance < 1.0) {
             return bad("tolerance", self.tolerance, "in [0, 1)");
         }
+        if !(self.stall_tolerance >= 0.0 && self.stall_tolerance < 1.0) {
+            return bad("stall_tolerance", self.stall_tolerance, "in [0, 1)");
+        }
+        if self.stall_iterations == 0 {
+            return bad("stall_iterations", 0.0, ">= 1");
+        }
         Ok(())
     }
 }
@@ -231,6 +259,9 @@ pub enum SeedKind {
 pub enum StopReason {
     /// A subproblem predicted a relative decrease below [`SplineOptions::tolerance`].
     Converged,
+    /// The certified total decreased by less than [`SplineOptions::stall_tolerance`] over
+    /// the last [`SplineOptions::stall_iterations`] subproblems.
+    Stalled,
     /// The trust radius fell below [`SplineOptions::min_trust_radius`].
     TrustRegionCollapsed,
     /// [`SplineOptions::max_iterations`] subproblems were solved.
@@ -557,6 +588,19 @@ fn seed(
     Ok((best.0, best.1, r2r_total))
 }
 
+/// Whether the certified totals after each subproblem (`history`, the seed's first)
+/// decreased by less than [`SplineOptions::stall_tolerance`] over the last
+/// [`SplineOptions::stall_iterations`] subproblems.
+fn stalled(history: &[f64], options: &SplineOptions) -> bool {
+    let window = options.stall_iterations;
+    if options.stall_tolerance <= 0.0 || history.len() <= window {
+        return false;
+    }
+    let last = history[history.len() - 1];
+    let before = history[history.len() - 1 - window];
+    before - last < options.stall_tolerance * before
+}
+
 /// The trust radius after a step whose certified decrease was `ratio` times the predicted
 /// one.
 fn next_trust_radius(rho: f64, ratio: f64) -> f64 {
@@ -608,6 +652,8 @@ pub fn smooth(
     } else {
         StopReason::IterationLimit
     };
+    // The certified total after every subproblem, the seed's first.
+    let mut history = vec![seed_total];
     while m > 1 && iterations < options.max_iterations {
         let deadline = options.max_wall_time.map(|budget| started + budget);
         if deadline.is_some_and(|d| Instant::now() >= d) {
@@ -629,19 +675,42 @@ pub fn smooth(
             break;
         }
         let total = current.total();
-        let accepted = step.candidates.iter().find_map(|y| {
+        let try_step = |y: &[f64]| {
             subproblem::apply(&current, y, limits, &layout, None)
                 .certified(limits)
                 .filter(|next| next.total() < total)
-        });
+        };
+        let mut accepted = step.candidates.iter().find_map(|y| try_step(y));
+        // Backtracking along the last candidate: a fraction of a rejected step costs one
+        // exact certificate, a new subproblem a few QP solves.
+        let mut fraction = 1.0;
+        if accepted.is_none() {
+            for _ in 0..MAX_BACKTRACKS {
+                fraction *= BACKTRACK_FACTOR;
+                let y: Vec<f64> = step.candidates[0].iter().map(|v| v * fraction).collect();
+                accepted = try_step(&y);
+                if accepted.is_some() {
+                    break;
+                }
+            }
+        }
         match accepted {
             Some(next) => {
                 let actual = (total - next.total()) / total;
-                rho = next_trust_radius(rho, actual / step.predicted);
+                rho = if fraction < 1.0 {
+                    rho * fraction
+                } else {
+                    next_trust_radius(rho, actual / step.predicted)
+                };
                 current = next;
                 accepted_steps += 1;
             }
             None => rho *= REJECT_FACTOR,
+        }
+        history.push(current.total());
+        if stalled(&history, options) {
+            stop = StopReason::Stalled;
+            break;
         }
     }
 

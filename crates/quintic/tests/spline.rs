@@ -4,7 +4,10 @@
 //! the rest-to-rest seed.
 
 use proptest::prelude::*;
-use quintic::{Limits, QuinticError, Spline, SplineOptions, StopReason, rest_to_rest, smooth};
+use quintic::{
+    DurationSearch, Limits, QuinticError, Spline, SplineOptions, State, StopReason,
+    min_common_duration, rest_to_rest, smooth, via_point_velocities,
+};
 use test_support::parse_csv;
 
 /// Experiment 2's joint angles (deg), one row per path point: the `joints` field of
@@ -31,6 +34,11 @@ const KNOT_POSITION_TOL: f64 = 1e-12;
 const CONTINUITY_TOL: f64 = 1e-9;
 /// Relative rounding allowed when comparing totals with the rest-to-rest closed form.
 const TOTAL_TOL: f64 = 1e-12;
+/// Rounds of the via-point fixed point (durations from velocities and back), as the
+/// pipeline's `timing.motion = "via"`.
+const VIA_ROUNDS: usize = 50;
+/// Relative change of every duration below which the via-point fixed point stops.
+const VIA_CONVERGENCE: f64 = 1e-9;
 /// Dense sampling per piece for the sampling re-check of the limits.
 const SAMPLES_PER_PIECE: usize = 200;
 
@@ -146,6 +154,89 @@ fn check(spline: &Spline, points: &[Vec<f64>], limits: &[Limits]) {
     assert!((sum - spline.total_duration()).abs() <= TOTAL_TOL * sum);
 }
 
+/// The via-point timing of `points`, computed here as the pipeline's
+/// `timing.motion = "via"` does: heuristic via velocities, zero accelerations, every
+/// segment the shortest common duration for its boundary states (a general search, not
+/// the spline code), iterated to a fixed point. Repeated points are merged first (the
+/// spline passes them at one instant). `None` when the via motion does not exist (a
+/// heuristic velocity over its limit) or the path does not move.
+fn via_point_total(points: &[Vec<f64>], limits: &[Limits]) -> Option<f64> {
+    let mut distinct: Vec<Vec<f64>> = vec![points[0].clone()];
+    for p in &points[1..] {
+        if p != distinct.last().unwrap() {
+            distinct.push(p.clone());
+        }
+    }
+    if distinct.len() < 2 {
+        return None;
+    }
+    let search = DurationSearch::default();
+    let time_all = |velocities: &[Vec<f64>]| -> Option<Vec<f64>> {
+        distinct
+            .windows(2)
+            .enumerate()
+            .map(|(i, w)| {
+                let states = |k: usize, p: &[f64]| -> Vec<State> {
+                    p.iter()
+                        .zip(&velocities[k])
+                        .map(|(&x, &v)| State::new(x, v, 0.0))
+                        .collect()
+                };
+                min_common_duration(&states(i, &w[0]), &states(i + 1, &w[1]), limits, &search).ok()
+            })
+            .collect()
+    };
+    let rest = vec![vec![0.0; limits.len()]; distinct.len()];
+    let mut durations = time_all(&rest)?;
+    for _ in 0..VIA_ROUNDS {
+        let velocities = via_point_velocities(&distinct, &durations).ok()?;
+        let next = time_all(&velocities)?;
+        let change = next
+            .iter()
+            .zip(&durations)
+            .map(|(a, b)| ((a - b) / b).abs())
+            .fold(0.0, f64::max);
+        durations = next;
+        if change < VIA_CONVERGENCE {
+            break;
+        }
+    }
+    let velocities = via_point_velocities(&distinct, &durations).ok()?;
+    Some(time_all(&velocities)?.iter().sum())
+}
+
+#[test]
+fn via_point_total_of_experiment2_is_the_pipelines() {
+    // The helper above reproduces `timing.motion = "via"` (4.73 s in the pipeline).
+    let total = via_point_total(&experiment2(), &table1(false)).unwrap();
+    assert!((total - VIA_HEURISTIC_TOTAL).abs() < 0.01, "{total}");
+}
+
+#[test]
+fn acceleration_is_continuous_at_every_knot_of_experiment2_with_jerk() {
+    // Both sides of every knot from the pieces' own evaluation (not the stored knot
+    // states): the end of piece i and the start of piece i + 1.
+    let points = experiment2();
+    let limits = table1(true);
+    let s = smooth(&points, &limits, &SplineOptions::default()).unwrap();
+    let segments = s.trajectory().segments();
+    assert_eq!(segments.len(), points.len() - 1);
+    for (i, w) in segments.windows(2).enumerate() {
+        for (j, l) in limits.iter().enumerate() {
+            let (left, right) = (&w[0].joints()[j], &w[1].joints()[j]);
+            let h = left.duration();
+            let jump = (left.acceleration(h) - right.acceleration(0.0)).abs();
+            assert!(
+                jump <= CONTINUITY_TOL * l.acceleration,
+                "knot {} joint {j}: acceleration jumps by {jump}",
+                i + 1
+            );
+            let jump = (left.velocity(h) - right.velocity(0.0)).abs();
+            assert!(jump <= CONTINUITY_TOL * l.velocity, "velocity jumps {jump}");
+        }
+    }
+}
+
 #[test]
 fn experiment2_smooth_meets_the_target_and_is_certified() {
     let points = experiment2();
@@ -155,7 +246,11 @@ fn experiment2_smooth_meets_the_target_and_is_certified() {
     check(&s, &points, &limits);
     assert!(s.total_duration() <= TARGET_TOTAL, "{}", s.total_duration());
     assert!(s.total_duration() < VIA_HEURISTIC_TOTAL);
-    assert_eq!(s.report().stop, StopReason::Converged);
+    assert!(
+        matches!(s.report().stop, StopReason::Converged | StopReason::Stalled),
+        "{:?}",
+        s.report().stop
+    );
 }
 
 #[test]
@@ -238,6 +333,28 @@ fn bad_input_is_reported() {
             ..
         })
     ));
+    let bad = SplineOptions {
+        stall_iterations: 0,
+        ..SplineOptions::default()
+    };
+    assert!(matches!(
+        smooth(&ok, &limits, &bad),
+        Err(QuinticError::InvalidOption {
+            field: "stall_iterations",
+            ..
+        })
+    ));
+    let bad = SplineOptions {
+        stall_tolerance: f64::NAN,
+        ..SplineOptions::default()
+    };
+    assert!(matches!(
+        smooth(&ok, &limits, &bad),
+        Err(QuinticError::InvalidOption {
+            field: "stall_tolerance",
+            ..
+        })
+    ));
 }
 
 #[test]
@@ -309,14 +426,23 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(24))]
 
     #[test]
-    fn random_paths_are_certified_and_never_slower_than_rest_to_rest(
+    fn random_paths_are_certified_and_never_slower_than_rest_to_rest_or_via(
         points in path(),
         jerk in proptest::bool::ANY,
     ) {
         let limits = table1(jerk)[..points[0].len()].to_vec();
         let options = SplineOptions { max_iterations: 40, ..SplineOptions::default() };
         match smooth(&points, &limits, &options) {
-            Ok(s) => check(&s, &points, &limits),
+            Ok(s) => {
+                check(&s, &points, &limits);
+                if let Some(via) = via_point_total(&points, &limits) {
+                    prop_assert!(
+                        s.total_duration() <= via * (1.0 + TOTAL_TOL),
+                        "smooth {} slower than via {via}",
+                        s.total_duration()
+                    );
+                }
+            }
             Err(QuinticError::NoMotion { .. }) => {
                 prop_assert!(points.windows(2).all(|w| w[0] == w[1]));
             }

@@ -29,9 +29,17 @@ const MAX_SHRINK: f64 = 0.5;
 /// solve gets a cutting-plane row at its peak phase.
 const CUT_TOLERANCE: f64 = 1e-7;
 
-/// Relative accuracy asked of clarabel (gap and feasibility); the certificate does not
-/// depend on it, only the quality of a step does.
-const SOLVER_TOLERANCE: f64 = 1e-7;
+/// Relative accuracy asked of clarabel (gap and feasibility) for fixed knots; the
+/// certificate does not depend on it, only the quality of a step does. On experiment 2,
+/// 1e-5 needs about 20 % fewer interior-point iterations than 1e-7 for the same total.
+const SOLVER_TOLERANCE: f64 = 1e-5;
+
+/// Relative accuracy asked of clarabel for free knots (the clearance rows).
+const FREE_SOLVER_TOLERANCE: f64 = 1e-7;
+
+/// Correction rounds of a fixed-knot subproblem stop once the uniform time scale that
+/// certifies the trial step is at most `1 + CORRECTION_ENOUGH × predicted decrease`.
+const CORRECTION_ENOUGH: f64 = 0.1;
 
 /// A [`Layout`] accessor: the variable of knot `k`, joint `j`, if any.
 type ColumnOf = fn(&Layout, usize, usize) -> Option<usize>;
@@ -235,7 +243,12 @@ pub(crate) fn solve(
     let mut best: Option<Vec<f64>> = None;
     let mut first: Option<Vec<f64>> = None;
     for round in 0..=options.max_cut_rounds {
-        match solve_qp(&p, &q, &rows, n, options, deadline) {
+        let tolerance = if free.is_some() {
+            FREE_SOLVER_TOLERANCE
+        } else {
+            SOLVER_TOLERANCE
+        };
+        match solve_qp(&p, &q, &rows, n, tolerance, options, deadline) {
             Some(y) => {
                 if first.is_none() {
                     first = Some(y.clone());
@@ -279,6 +292,17 @@ pub(crate) fn solve(
         }
         if !violated {
             break;
+        }
+        // Fixed knots: stop correcting once the time scaling that certifies the trial
+        // would give back less than `CORRECTION_ENOUGH` of the predicted decrease.
+        if free.is_none() {
+            let predicted = -q.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+            if trial
+                .required_scale(limits)
+                .is_ok_and(|lambda| lambda <= 1.0 + CORRECTION_ENOUGH * predicted)
+            {
+                break;
+            }
         }
         // Second-order correction of the clearance rows: keep `c(x + d) - c(x) - ∇c d`.
         for (r, &truth) in rows.clearance.iter().zip(&clearances) {
@@ -478,6 +502,7 @@ fn solve_qp(
     q: &[f64],
     rows: &Rows,
     n: usize,
+    tolerance: f64,
     options: &SplineOptions,
     deadline: Option<std::time::Instant>,
 ) -> Option<Vec<f64>> {
@@ -511,9 +536,9 @@ fn solve_qp(
         max_iter: options.solver_max_iterations,
         time_limit,
         max_threads: 1,
-        tol_gap_abs: SOLVER_TOLERANCE,
-        tol_gap_rel: SOLVER_TOLERANCE,
-        tol_feas: SOLVER_TOLERANCE,
+        tol_gap_abs: tolerance,
+        tol_gap_rel: tolerance,
+        tol_feas: tolerance,
         // Refinement doubles the cost of a solve; the step is certified exactly afterwards.
         iterative_refinement_enable: false,
         ..DefaultSettings::default()
