@@ -1,13 +1,26 @@
 //! `quintic::smooth` on the paper's experiment 2 joint path (10 waypoints, 5 joints,
-//! Table 1 limits), without and with the jerk limit [250, 250, 250, 375, 375] deg/s^3.
+//! Table 1 limits), without and with the jerk limit [250, 250, 250, 375, 375] deg/s^3, and
+//! its scaling in the number of waypoints: seeded random-walk joint paths of 10, 50, 200
+//! and 1000 waypoints with the same limits.
+//!
+//! `spline_scaling/iterations_K/N` runs exactly `K` subproblems (the stopping rules off), so
+//! its time over `K` is the cost of one SCP iteration at `N` waypoints (plus the seed and
+//! the final certificate, both linear and small). With `SPLINE_SCALING_REPORT=1` the bench
+//! first prints one full default solve per size up to 200 waypoints (iterations, totals,
+//! wall time), with `SPLINE_SCALING_REPORT=full` also the 1000-waypoint one (minutes).
 #![allow(missing_docs)]
 use std::hint::black_box;
+use std::time::Instant;
+
 use test_support::paper::{
     TABLE1_MAX_ACCELERATION_DEG as AMAX_DEG, TABLE1_MAX_VELOCITY_DEG as VMAX_DEG,
 };
+use test_support::unit_f64;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{BenchmarkId, Criterion, criterion_group};
 use quintic::{Limits, SplineOptions, smooth};
+use rand_chacha::ChaCha8Rng;
+use rand_core::{RngCore, SeedableRng};
 
 /// Experiment 2's joint angles (deg): the pipeline's `plan --json` output, kept with the
 /// quintic tests.
@@ -16,6 +29,19 @@ const EXPERIMENT2: &str =
 
 /// Jerk limits (deg/s^3) of the jerk-limited variant.
 const JMAX_DEG: [f64; 5] = [250.0, 250.0, 250.0, 375.0, 375.0];
+
+/// Waypoint counts of the scaling bench.
+const SIZES: [usize; 4] = [10, 50, 200, 1000];
+
+/// Largest step of one joint between consecutive random-walk waypoints (deg): about the
+/// steps of experiment 2 (up to 29 deg on joint 3 over 9 segments).
+const WALK_STEP_DEG: f64 = 10.0;
+
+/// Seed of the random walks.
+const WALK_SEED: u64 = 9;
+
+/// Subproblems per measured solve of the scaling bench.
+const SCALING_ITERATIONS: usize = 3;
 
 fn waypoints() -> Vec<Vec<f64>> {
     EXPERIMENT2
@@ -31,13 +57,33 @@ fn waypoints() -> Vec<Vec<f64>> {
         .collect()
 }
 
-fn spline(c: &mut Criterion) {
-    let points = waypoints();
-    let limits: Vec<Limits> = VMAX_DEG
+/// A seeded random walk of `n` waypoints in the 5 joints (rad), each step uniform in
+/// `±WALK_STEP_DEG` per joint.
+fn random_walk(n: usize) -> Vec<Vec<f64>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(WALK_SEED);
+    let mut q = vec![0.0_f64; 5];
+    let mut out = Vec::with_capacity(n);
+    out.push(q.clone());
+    for _ in 1..n {
+        for x in &mut q {
+            *x += (2.0 * unit_f64(rng.next_u64()) - 1.0) * WALK_STEP_DEG.to_radians();
+        }
+        out.push(q.clone());
+    }
+    out
+}
+
+fn table1() -> Vec<Limits> {
+    VMAX_DEG
         .iter()
         .zip(AMAX_DEG)
         .map(|(v, a)| Limits::new(v.to_radians(), a.to_radians()).expect("valid"))
-        .collect();
+        .collect()
+}
+
+fn spline(c: &mut Criterion) {
+    let points = waypoints();
+    let limits = table1();
     let jerk: Vec<Limits> = limits
         .iter()
         .zip(JMAX_DEG)
@@ -55,5 +101,68 @@ fn spline(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, spline);
-criterion_main!(benches);
+/// Options that run exactly `SCALING_ITERATIONS` subproblems (unless the trust region
+/// collapses, which the printed report would show).
+fn fixed_iterations() -> SplineOptions {
+    SplineOptions {
+        max_iterations: SCALING_ITERATIONS,
+        tolerance: 0.0,
+        stall_tolerance: 0.0,
+        ..SplineOptions::default()
+    }
+}
+
+fn scaling(c: &mut Criterion) {
+    let limits = table1();
+    let options = fixed_iterations();
+    let mut group = c.benchmark_group(format!("spline_scaling/iterations_{SCALING_ITERATIONS}"));
+    group.sample_size(10);
+    for n in SIZES {
+        let points = random_walk(n);
+        group.bench_with_input(BenchmarkId::from_parameter(n), &points, |b, p| {
+            b.iter(|| smooth(black_box(p), black_box(&limits), &options).expect("smooth"))
+        });
+    }
+    group.finish();
+}
+
+/// One full default solve per size, printed: iterations used, totals, wall time, time per
+/// subproblem.
+fn report() {
+    let limits = table1();
+    let Ok(mode) = std::env::var("SPLINE_SCALING_REPORT") else {
+        return;
+    };
+    let full = mode == "full";
+    for n in SIZES {
+        if n > 200 && !full {
+            continue;
+        }
+        let points = random_walk(n);
+        let started = Instant::now();
+        let s = smooth(&points, &limits, &SplineOptions::default()).expect("smooth");
+        let wall = started.elapsed().as_secs_f64();
+        let r = s.report();
+        eprintln!(
+            "smooth random walk {n} waypoints: total {:.3} s (via seed {:.3} s, rest-to-rest \
+             {:.3} s), {} subproblems ({} accepted), stop {:?}, {:.3} s wall, {:.1} ms per \
+             subproblem",
+            s.total_duration(),
+            r.seed_total,
+            r.rest_to_rest_total,
+            r.iterations,
+            r.accepted_steps,
+            r.stop,
+            wall,
+            1e3 * wall / r.iterations.max(1) as f64
+        );
+    }
+}
+
+criterion_group!(benches, spline, scaling);
+
+fn main() {
+    report();
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -147,7 +147,7 @@ pub struct SplineOptions {
     /// Bound on `clarabel` interior-point iterations per subproblem (>= 1); default 100.
     pub solver_max_iterations: u32,
     /// Interior collocation phases per piece and quantity, on a uniform grid (at most
-    /// [`MAX_COLLOCATION_POINTS`]); default 3. The current extrema are always added.
+    /// [`MAX_COLLOCATION_POINTS`]); default 1. The current extrema are always added.
     pub collocation_points: usize,
     /// Initial trust radius (in (0, 1]); default 0.25.
     pub initial_trust_radius: f64,
@@ -177,7 +177,7 @@ impl Default for SplineOptions {
             max_iterations: 200,
             max_wall_time: None,
             solver_max_iterations: 100,
-            collocation_points: 3,
+            collocation_points: 1,
             initial_trust_radius: 0.25,
             min_trust_radius: 1e-6,
             max_cut_rounds: 4,
