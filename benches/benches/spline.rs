@@ -143,18 +143,26 @@ fn report() {
         let s = smooth(&points, &limits, &SplineOptions::default()).expect("smooth");
         let wall = started.elapsed().as_secs_f64();
         let r = s.report();
+        let c = s.counts();
+        let qps = c.qp_solves.max(1) as f64;
         eprintln!(
-            "smooth random walk {n} waypoints: total {:.3} s (via seed {:.3} s, rest-to-rest \
+            "smooth random walk {n} waypoints: total {:.3} s (seed {:?} {:.3} s, rest-to-rest \
              {:.3} s), {} subproblems ({} accepted), stop {:?}, {:.3} s wall, {:.1} ms per \
-             subproblem",
+             subproblem; {} QPs, {:.0} rows and {:.1} interior-point iterations per QP, \
+             {:.3} ms per interior-point iteration",
             s.total_duration(),
+            r.seed,
             r.seed_total,
             r.rest_to_rest_total,
             r.iterations,
             r.accepted_steps,
             r.stop,
             wall,
-            1e3 * wall / r.iterations.max(1) as f64
+            1e3 * wall / r.iterations.max(1) as f64,
+            c.qp_solves,
+            c.rows as f64 / qps,
+            c.interior_point_iterations as f64 / qps,
+            1e3 * wall / c.interior_point_iterations.max(1) as f64,
         );
     }
 }

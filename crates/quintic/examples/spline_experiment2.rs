@@ -4,7 +4,7 @@
 //! `cargo run --release -p quintic --example spline_experiment2 [WAYPOINTS]` — with a number,
 //! times a synthetic path of that many waypoints instead (a deterministic sine sweep).
 //! Environment overrides of [`quintic::SplineOptions`]: `SPLINE_COLLOCATION`, `SPLINE_CUTS`,
-//! `SPLINE_RHO`, `SPLINE_WALL_S` (wall-clock budget, s).
+//! `SPLINE_RHO`, `SPLINE_MAX_ITER`, `SPLINE_WALL_S` (wall-clock budget, s).
 
 use std::time::Instant;
 
@@ -86,6 +86,12 @@ fn main() -> Result<(), quintic::QuinticError> {
         {
             opts.initial_trust_radius = c;
         }
+        if let Some(c) = std::env::var("SPLINE_MAX_ITER")
+            .ok()
+            .and_then(|v| v.parse().ok())
+        {
+            opts.max_iterations = c;
+        }
         if let Some(c) = std::env::var("SPLINE_WALL_S")
             .ok()
             .and_then(|v| v.parse().ok())
@@ -109,6 +115,11 @@ fn main() -> Result<(), quintic::QuinticError> {
             r.stop,
             r.limit_ratio,
             wall.as_secs_f64() * 1e3
+        );
+        let c = s.counts();
+        println!(
+            "  {} QPs, {} rows and {} interior-point iterations in all",
+            c.qp_solves, c.rows, c.interior_point_iterations
         );
     }
     Ok(())

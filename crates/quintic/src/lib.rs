@@ -15,8 +15,8 @@ pub use polynomial::{
     Extremum, MAX_DURATION, MIN_DURATION, Peaks, PositionExtrema, Quintic, State,
 };
 pub use spline::{
-    ConfigConstraint, LinearCoupling, MAX_COLLOCATION_POINTS, OptimalOptions, SeedKind, Spline,
-    SplineOptions, SplineReport, StopReason, optimal, smooth,
+    ConfigConstraint, LinearCoupling, MAX_COLLOCATION_POINTS, OptimalOptions, SeedKind,
+    SolveCounts, Spline, SplineOptions, SplineReport, StopReason, optimal, smooth,
 };
 pub use timing::{DurationSearch, MIN_GRID_RATIO, MIN_SEARCH_TOLERANCE, min_common_duration};
 pub use trajectory::{

@@ -294,6 +294,18 @@ pub struct SplineReport {
     pub limit_ratio: f64,
 }
 
+/// The work of the convex subproblems of one optimisation ([`Spline::counts`]), for
+/// measurements: how much each SCP iteration costs and why.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SolveCounts {
+    /// QPs handed to `clarabel` (every correction round is one).
+    pub qp_solves: usize,
+    /// Interior-point iterations over all of them.
+    pub interior_point_iterations: u64,
+    /// Constraint rows over all of them.
+    pub rows: u64,
+}
+
 /// A certified minimum-time C2 quintic spline through waypoints (see the module
 /// documentation).
 #[derive(Debug, Clone, PartialEq)]
@@ -305,6 +317,7 @@ pub struct Spline {
     accelerations: Vec<Vec<f64>>,
     trajectory: Trajectory,
     report: SplineReport,
+    counts: SolveCounts,
 }
 
 impl Spline {
@@ -354,6 +367,12 @@ impl Spline {
     #[must_use]
     pub fn report(&self) -> &SplineReport {
         &self.report
+    }
+
+    /// The subproblems' work (zero for [`optimal`], which does not count it).
+    #[must_use]
+    pub fn counts(&self) -> &SolveCounts {
+        &self.counts
     }
 }
 
@@ -652,6 +671,7 @@ pub fn smooth(
     } else {
         StopReason::IterationLimit
     };
+    let mut counts = SolveCounts::default();
     // The certified total after every subproblem, the seed's first.
     let mut history = vec![seed_total];
     while m > 1 && iterations < options.max_iterations {
@@ -665,7 +685,9 @@ pub fn smooth(
             break;
         }
         iterations += 1;
-        let Some(step) = subproblem::solve(&current, limits, rho, options, deadline, None) else {
+        let Some(step) =
+            subproblem::solve_counted(&current, limits, rho, options, deadline, None, &mut counts)
+        else {
             solver_failures += 1;
             rho *= REJECT_FACTOR;
             continue;
@@ -731,6 +753,7 @@ pub fn smooth(
             limit_ratio: f64::NAN,
         },
     )
+    .map(|spline| Spline { counts, ..spline })
 }
 
 /// The [`Spline`] of a certified iterate, certified once more on the trajectory itself.
@@ -770,5 +793,6 @@ fn build(
         accelerations: map.iter().map(|&k| a[k].clone()).collect(),
         trajectory,
         report,
+        counts: SolveCounts::default(),
     })
 }

@@ -246,6 +246,12 @@ fn experiment2_smooth_meets_the_target_and_is_certified() {
     check(&s, &points, &limits);
     assert!(s.total_duration() <= TARGET_TOTAL, "{}", s.total_duration());
     assert!(s.total_duration() < VIA_HEURISTIC_TOTAL);
+    // Every subproblem solved at least one QP, each with at least one interior-point
+    // iteration and more rows than the box alone.
+    let c = s.counts();
+    assert!(c.qp_solves >= s.report().iterations - s.report().solver_failures);
+    assert!(c.interior_point_iterations >= c.qp_solves as u64);
+    assert!(c.rows > c.qp_solves as u64);
     assert!(
         matches!(s.report().stop, StopReason::Converged | StopReason::Stalled),
         "{:?}",

@@ -15,7 +15,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 use super::basis::{Order, PIECE_VARIABLES, Piece, abs_max};
-use super::{Iterate, SplineOptions};
+use super::{Iterate, SolveCounts, SplineOptions};
 use crate::{Limits, MIN_DURATION};
 
 /// Weight of the proximal term (relative to the linear objective of one piece).
@@ -121,6 +121,27 @@ pub(crate) fn solve(
     options: &SplineOptions,
     deadline: Option<std::time::Instant>,
     free: Option<&FreeKnots<'_>>,
+) -> Option<Step> {
+    solve_counted(
+        it,
+        limits,
+        rho,
+        options,
+        deadline,
+        free,
+        &mut SolveCounts::default(),
+    )
+}
+
+/// [`solve`], adding the QP solves and interior-point iterations it used to `counts`.
+pub(crate) fn solve_counted(
+    it: &Iterate,
+    limits: &[Limits],
+    rho: f64,
+    options: &SplineOptions,
+    deadline: Option<std::time::Instant>,
+    free: Option<&FreeKnots<'_>>,
+    counts: &mut SolveCounts,
 ) -> Option<Step> {
     let layout = Layout {
         m: it.h.len(),
@@ -248,7 +269,7 @@ pub(crate) fn solve(
         } else {
             SOLVER_TOLERANCE
         };
-        match solve_qp(&p, &q, &rows, n, tolerance, options, deadline) {
+        match solve_qp(&p, &q, &rows, n, tolerance, options, deadline, counts) {
             Some(y) => {
                 if first.is_none() {
                     first = Some(y.clone());
@@ -496,7 +517,8 @@ struct RowInfo {
     base: f64,
 }
 
-/// Solves `min ½ yᵀ P y + qᵀ y` s.t. `rows` with clarabel.
+/// Solves `min ½ yᵀ P y + qᵀ y` s.t. `rows` with clarabel, counting the solve in `counts`.
+#[allow(clippy::too_many_arguments)]
 fn solve_qp(
     p: &CscMatrix<f64>,
     q: &[f64],
@@ -505,6 +527,7 @@ fn solve_qp(
     tolerance: f64,
     options: &SplineOptions,
     deadline: Option<std::time::Instant>,
+    counts: &mut SolveCounts,
 ) -> Option<Vec<f64>> {
     if !rows.all_finite() {
         return None;
@@ -545,6 +568,9 @@ fn solve_qp(
     };
     let mut solver = DefaultSolver::new(p, q, &a, &rows.b, &cones, settings).ok()?;
     solver.solve();
+    counts.qp_solves += 1;
+    counts.interior_point_iterations += u64::from(solver.info.iterations);
+    counts.rows += m_rows as u64;
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {}
         _ => return None,
