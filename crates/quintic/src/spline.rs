@@ -47,12 +47,20 @@
 //!    without either, the peaks slide between phases, the time scaling (2.) eats most of
 //!    every step and the trust region collapses (3.67 s after 200 iterations); with cuts
 //!    only, 3.408 s after 57 iterations (168 with the jerk limit); with cuts and
-//!    corrections, 3.408 s after about 35 (40 with the jerk limit).
+//!    corrections, 3.408 s after about 35 (40 with the jerk limit). The rounds stop early
+//!    once the time scale that certifies the trial gives back less than a tenth of the
+//!    predicted decrease (`CORRECTION_ENOUGH` in `spline/subproblem.rs`).
 //! 4. **Trust region.** The step is scaled (2.) and accepted when the certified total time
 //!    decreases; `ρ` grows when the decrease is at least `GROW_RATIO` of the predicted one
-//!    and shrinks when it is below `SHRINK_RATIO` or the step is rejected.
+//!    and shrinks when it is below `SHRINK_RATIO`. A rejected step is first shortened
+//!    (halved up to `MAX_BACKTRACKS` times, each try one exact certificate, far cheaper
+//!    than a subproblem) and `ρ` shrinks with it; only when no fraction is accepted does
+//!    `ρ` shrink by `REJECT_FACTOR` for a new subproblem.
 //! 5. **Stop** when the predicted relative decrease falls below
-//!    [`SplineOptions::tolerance`], `ρ` below [`SplineOptions::min_trust_radius`], or at
+//!    [`SplineOptions::tolerance`], when the certified total decreased by less than
+//!    [`SplineOptions::stall_tolerance`] over the last [`SplineOptions::stall_iterations`]
+//!    subproblems (the tail of a first-order method: on experiment 2 the last 18 of 33
+//!    subproblems gained 0.01 %), `ρ` below [`SplineOptions::min_trust_radius`], or at
 //!    [`SplineOptions::max_iterations`] or [`SplineOptions::max_wall_time`]; the best
 //!    certified spline so far is returned in every case ([`StopReason`] says which).
 //!
@@ -112,6 +120,12 @@ const SHRINK_FACTOR: f64 = 0.5;
 /// Factor by which the trust radius shrinks after a rejected step or a solver failure.
 const REJECT_FACTOR: f64 = 0.25;
 
+/// Factor by which a rejected step is shortened before it is certified again.
+const BACKTRACK_FACTOR: f64 = 0.5;
+
+/// Shortened tries of a rejected step before a new subproblem is solved.
+const MAX_BACKTRACKS: usize = 3;
+
 /// Largest trust radius (relative units: `Δh / h`, `Δv / vmax`, `Δa / amax`).
 const MAX_TRUST_RADIUS: f64 = 1.0;
 
@@ -146,6 +160,12 @@ pub struct SplineOptions {
     /// The optimisation stops when a subproblem predicts a relative decrease of the total
     /// time below this (in [0, 1)); default 1e-7.
     pub tolerance: f64,
+    /// The optimisation stops when the certified total time decreased by less than this
+    /// relative amount over the last [`SplineOptions::stall_iterations`] subproblems (in
+    /// [0, 1); 0 switches the rule off); default 1e-4.
+    pub stall_tolerance: f64,
+    /// Window of the stall rule (>= 1 subproblems); default 2.
+    pub stall_iterations: usize,
 }
 
 /// Largest accepted [`SplineOptions::collocation_points`].
@@ -162,6 +182,8 @@ impl Default for SplineOptions {
             min_trust_radius: 1e-6,
             max_cut_rounds: 4,
             tolerance: 1e-7,
+            stall_tolerance: 1e-4,
+            stall_iterations: 2,
         }
     }
 }
@@ -209,6 +231,12 @@ impl SplineOptions {
         if !(self.tolerance >= 0.0 && self.tolerance < 1.0) {
             return bad("tolerance", self.tolerance, "in [0, 1)");
         }
+        if !(self.stall_tolerance >= 0.0 && self.stall_tolerance < 1.0) {
+            return bad("stall_tolerance", self.stall_tolerance, "in [0, 1)");
+        }
+        if self.stall_iterations == 0 {
+            return bad("stall_iterations", 0.0, ">= 1");
+        }
         Ok(())
     }
 }
@@ -231,6 +259,9 @@ pub enum SeedKind {
 pub enum StopReason {
     /// A subproblem predicted a relative decrease below [`SplineOptions::tolerance`].
     Converged,
+    /// The certified total decreased by less than [`SplineOptions::stall_tolerance`] over
+    /// the last [`SplineOptions::stall_iterations`] subproblems.
+    Stalled,
     /// The trust radius fell below [`SplineOptions::min_trust_radius`].
     TrustRegionCollapsed,
     /// [`SplineOptions::max_iterations`] subproblems were solved.
@@ -263,6 +294,18 @@ pub struct SplineReport {
     pub limit_ratio: f64,
 }
 
+/// The work of the convex subproblems of one optimisation ([`Spline::counts`]), for
+/// measurements: how much each SCP iteration costs and why.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SolveCounts {
+    /// QPs handed to `clarabel` (every correction round is one).
+    pub qp_solves: usize,
+    /// Interior-point iterations over all of them.
+    pub interior_point_iterations: u64,
+    /// Constraint rows over all of them.
+    pub rows: u64,
+}
+
 /// A certified minimum-time C2 quintic spline through waypoints (see the module
 /// documentation).
 #[derive(Debug, Clone, PartialEq)]
@@ -274,6 +317,7 @@ pub struct Spline {
     accelerations: Vec<Vec<f64>>,
     trajectory: Trajectory,
     report: SplineReport,
+    counts: SolveCounts,
 }
 
 impl Spline {
@@ -323,6 +367,12 @@ impl Spline {
     #[must_use]
     pub fn report(&self) -> &SplineReport {
         &self.report
+    }
+
+    /// The subproblems' work (zero for [`optimal`], which does not count it).
+    #[must_use]
+    pub fn counts(&self) -> &SolveCounts {
+        &self.counts
     }
 }
 
@@ -557,6 +607,19 @@ fn seed(
     Ok((best.0, best.1, r2r_total))
 }
 
+/// Whether the certified totals after each subproblem (`history`, the seed's first)
+/// decreased by less than [`SplineOptions::stall_tolerance`] over the last
+/// [`SplineOptions::stall_iterations`] subproblems.
+fn stalled(history: &[f64], options: &SplineOptions) -> bool {
+    let window = options.stall_iterations;
+    if options.stall_tolerance <= 0.0 || history.len() <= window {
+        return false;
+    }
+    let last = history[history.len() - 1];
+    let before = history[history.len() - 1 - window];
+    before - last < options.stall_tolerance * before
+}
+
 /// The trust radius after a step whose certified decrease was `ratio` times the predicted
 /// one.
 fn next_trust_radius(rho: f64, ratio: f64) -> f64 {
@@ -608,6 +671,9 @@ pub fn smooth(
     } else {
         StopReason::IterationLimit
     };
+    let mut counts = SolveCounts::default();
+    // The certified total after every subproblem, the seed's first.
+    let mut history = vec![seed_total];
     while m > 1 && iterations < options.max_iterations {
         let deadline = options.max_wall_time.map(|budget| started + budget);
         if deadline.is_some_and(|d| Instant::now() >= d) {
@@ -619,7 +685,9 @@ pub fn smooth(
             break;
         }
         iterations += 1;
-        let Some(step) = subproblem::solve(&current, limits, rho, options, deadline, None) else {
+        let Some(step) =
+            subproblem::solve_counted(&current, limits, rho, options, deadline, None, &mut counts)
+        else {
             solver_failures += 1;
             rho *= REJECT_FACTOR;
             continue;
@@ -629,19 +697,42 @@ pub fn smooth(
             break;
         }
         let total = current.total();
-        let accepted = step.candidates.iter().find_map(|y| {
+        let try_step = |y: &[f64]| {
             subproblem::apply(&current, y, limits, &layout, None)
                 .certified(limits)
                 .filter(|next| next.total() < total)
-        });
+        };
+        let mut accepted = step.candidates.iter().find_map(|y| try_step(y));
+        // Backtracking along the last candidate: a fraction of a rejected step costs one
+        // exact certificate, a new subproblem a few QP solves.
+        let mut fraction = 1.0;
+        if accepted.is_none() {
+            for _ in 0..MAX_BACKTRACKS {
+                fraction *= BACKTRACK_FACTOR;
+                let y: Vec<f64> = step.candidates[0].iter().map(|v| v * fraction).collect();
+                accepted = try_step(&y);
+                if accepted.is_some() {
+                    break;
+                }
+            }
+        }
         match accepted {
             Some(next) => {
                 let actual = (total - next.total()) / total;
-                rho = next_trust_radius(rho, actual / step.predicted);
+                rho = if fraction < 1.0 {
+                    rho * fraction
+                } else {
+                    next_trust_radius(rho, actual / step.predicted)
+                };
                 current = next;
                 accepted_steps += 1;
             }
             None => rho *= REJECT_FACTOR,
+        }
+        history.push(current.total());
+        if stalled(&history, options) {
+            stop = StopReason::Stalled;
+            break;
         }
     }
 
@@ -662,6 +753,7 @@ pub fn smooth(
             limit_ratio: f64::NAN,
         },
     )
+    .map(|spline| Spline { counts, ..spline })
 }
 
 /// The [`Spline`] of a certified iterate, certified once more on the trajectory itself.
@@ -701,5 +793,6 @@ fn build(
         accelerations: map.iter().map(|&k| a[k].clone()).collect(),
         trajectory,
         report,
+        counts: SolveCounts::default(),
     })
 }
