@@ -124,6 +124,18 @@ pub fn min_common_duration(
     to: &[f64],
     limits: &[Limits],
 ) -> Result<f64, QuinticError> {
+    slowest_joint(from, to, limits, "min_duration", min_duration_unchecked)
+}
+
+/// The largest `time(to[j] - from[j], limits[j])` over the joints, every input checked
+/// (lengths, finiteness, limits, overflow of the displacement and of `time`, named `name`).
+fn slowest_joint(
+    from: &[f64],
+    to: &[f64],
+    limits: &[Limits],
+    name: &str,
+    time: fn(f64, &Limits) -> f64,
+) -> Result<f64, QuinticError> {
     for (field, len) in [("to", to.len()), ("limits", limits.len())] {
         if len != from.len() {
             return Err(QuinticError::LengthMismatch {
@@ -143,14 +155,70 @@ pub fn min_common_duration(
             || format!("to[{j}] - from[{j}] (displacement overflows)"),
             d,
         )?;
-        let hj = min_duration_unchecked(d, l);
+        let hj = time(d, l);
         check_finite(
-            || format!("min_duration of joint {j} (distance / limits overflows)"),
+            || format!("{name} of joint {j} (distance / limits overflows)"),
             hj,
         )?;
         h = h.max(hj);
     }
     Ok(h)
+}
+
+/// The time-optimal rest-to-rest time (s) of one joint over `distance` (rad) under the
+/// velocity and acceleration limits of `limits`: the bang-bang profile (full acceleration,
+/// then full deceleration) `2 sqrt(|D| / amax)` when its peak speed `sqrt(|D| amax)` stays
+/// within `vmax`, otherwise the trapezoid (accelerate, cruise at `vmax`, decelerate)
+/// `|D| / vmax + vmax / amax`. `D = 0` gives 0.
+///
+/// No motion from rest to rest over `distance` within these limits can be shorter, whatever
+/// its shape (quintic or not, stopping on the way or not), so it is a lower bound of every
+/// timing of the move, the physical limit a trajectory's total is compared with. The jerk
+/// limit, if any, is ignored: a jerk limit only lengthens the optimum, so the bound stays a
+/// bound (not the tightest one).
+///
+/// # Errors
+/// [`QuinticError::NonFinite`] for a non-finite distance, or naming `bang_bang_time` when the
+/// result overflows, [`QuinticError::InvalidLimit`] for a limit that is not finite and
+/// strictly positive.
+pub fn bang_bang_time(distance: f64, limits: &Limits) -> Result<f64, QuinticError> {
+    check_finite(|| "distance".to_string(), distance)?;
+    limits.validate()?;
+    let t = bang_bang_unchecked(distance, limits);
+    check_finite(
+        || "bang_bang_time (distance / limits overflows)".to_string(),
+        t,
+    )?;
+    Ok(t)
+}
+
+fn bang_bang_unchecked(distance: f64, limits: &Limits) -> f64 {
+    let d = distance.abs();
+    if d == 0.0 {
+        return 0.0;
+    }
+    let (v, a) = (limits.velocity, limits.acceleration);
+    // The triangle's peak speed sqrt(d a) reaches v exactly when d = v² / a.
+    if d <= v * (v / a) {
+        2.0 * (d / a).sqrt()
+    } else {
+        d / v + v / a
+    }
+}
+
+/// The lower bound (s) of any rest-to-rest motion of several joints from `from` to `to`
+/// (rad, one entry per joint) under per-joint `limits`: the slowest joint's
+/// [`bang_bang_time`] (every joint must complete its own move).
+///
+/// # Errors
+/// [`QuinticError::LengthMismatch`] when the three slices differ in length, and the errors of
+/// [`bang_bang_time`] naming the joint (`from[j]`, `limits[j]`, the displacement).
+pub fn bang_bang_common_time(
+    from: &[f64],
+    to: &[f64],
+    limits: &[Limits],
+) -> Result<f64, QuinticError> {
+    slowest_joint(from, to, limits, "bang_bang_time", bang_bang_unchecked)
 }
 
 #[cfg(test)]
@@ -208,5 +276,122 @@ mod tests {
         );
         let l = Limits::new(100.0, 100.0).unwrap().with_jerk(1.0).unwrap();
         assert_close!(min_duration(1.0, &l).unwrap(), 60f64.cbrt(), 1e-14);
+    }
+
+    /// Brute force, independent of the closed form: the farthest a joint can go from rest
+    /// to rest in `t` under |v| <= vmax, |a| <= amax follows the speed envelope
+    /// `min(amax s, vmax, amax (t - s))` (accelerate as hard as allowed, brake as late as
+    /// possible); integrated with the midpoint rule on `STEPS` pieces.
+    fn farthest(t: f64, vmax: f64, amax: f64) -> f64 {
+        const STEPS: usize = 4000;
+        let dt = t / STEPS as f64;
+        (0..STEPS)
+            .map(|i| {
+                let s = (i as f64 + 0.5) * dt;
+                (amax * s).min(vmax).min(amax * (t - s)) * dt
+            })
+            .sum()
+    }
+
+    /// The shortest time on a grid of `GRID` steps up to `t_max` that reaches `d`.
+    fn brute_force_time(d: f64, vmax: f64, amax: f64, t_max: f64) -> f64 {
+        const GRID: usize = 20_000;
+        (1..=GRID)
+            .map(|i| t_max * i as f64 / GRID as f64)
+            .find(|&t| farthest(t, vmax, amax) >= d)
+            .unwrap_or(f64::INFINITY)
+    }
+
+    #[test]
+    fn bang_bang_time_matches_a_brute_force_search_in_both_regimes() {
+        // (distance, vmax, amax): triangles (v never reached) and trapezoids.
+        for (d, v, a) in [
+            (1.0, 10.0, 1.0),
+            (
+                61.9f64.to_radians(),
+                120f64.to_radians(),
+                50f64.to_radians(),
+            ),
+            (3.0, 1.0, 2.0),
+            (0.5, 0.5, 1.0),
+            (0.25, 0.5, 1.0), // exactly at the corner: d = v² / a
+        ] {
+            let l = Limits::new(v, a).unwrap();
+            let t = bang_bang_time(d, &l).unwrap();
+            let t_max = 2.0 * t;
+            let step = t_max / 20_000.0;
+            let brute = brute_force_time(d, v, a, t_max);
+            assert!(
+                (brute - t).abs() <= 2.0 * step,
+                "d {d} v {v} a {a}: closed form {t}, brute force {brute}"
+            );
+            // Sign of the move does not matter.
+            assert_close!(bang_bang_time(-d, &l).unwrap(), t, 0.0);
+        }
+    }
+
+    #[test]
+    fn bang_bang_time_bounds_the_quintic_and_names_the_papers_limit() {
+        // docs/PAPER.md §3 and issue 9: joint 3 moves 61.9 deg with amax 50 deg/s² (vmax
+        // 120 deg/s not reached): 2 sqrt(61.9 / 50) = 2.2253 s.
+        let l = Limits::new(120f64.to_radians(), 50f64.to_radians()).unwrap();
+        let d = 61.9f64.to_radians();
+        assert_close!(
+            bang_bang_time(d, &l).unwrap(),
+            2.0 * (61.9f64 / 50.0).sqrt(),
+            1e-12
+        );
+        // A jerk limit is ignored (still a bound).
+        let lj = l.with_jerk(1.0).unwrap();
+        assert_close!(
+            bang_bang_time(d, &lj).unwrap(),
+            bang_bang_time(d, &l).unwrap(),
+            0.0
+        );
+        // Every quintic rest-to-rest move is slower than the bang-bang bound.
+        for k in 1..50 {
+            let d = 0.05 * f64::from(k);
+            assert!(min_duration(d, &l).unwrap() > bang_bang_time(d, &l).unwrap());
+        }
+    }
+
+    #[test]
+    fn bang_bang_common_time_is_the_slowest_joint_and_rejects_bad_input() {
+        let l = [
+            Limits::new(1.0, 1.0).unwrap(),
+            Limits::new(1.0, 4.0).unwrap(),
+        ];
+        let t = bang_bang_common_time(&[0.0, 0.0], &[0.5, -3.0], &l).unwrap();
+        // joint 1: triangle 2 sqrt(0.5); joint 2: trapezoid 3 / 1 + 1 / 4.
+        assert_close!(t, 3.25, 1e-15);
+        assert_close!(
+            bang_bang_common_time(&[1.0], &[1.0], &l[..1]).unwrap(),
+            0.0,
+            0.0
+        );
+        assert!(matches!(
+            bang_bang_common_time(&[0.0], &[1.0, 2.0], &l),
+            Err(QuinticError::LengthMismatch { .. })
+        ));
+        assert!(matches!(
+            bang_bang_common_time(&[f64::NAN], &[1.0], &l[..1]),
+            Err(QuinticError::NonFinite { .. })
+        ));
+        assert!(matches!(
+            bang_bang_time(f64::INFINITY, &l[0]),
+            Err(QuinticError::NonFinite { .. })
+        ));
+        let bad = Limits {
+            velocity: 1.0,
+            acceleration: -1.0,
+            jerk: None,
+        };
+        assert!(matches!(
+            bang_bang_time(1.0, &bad),
+            Err(QuinticError::InvalidLimit { .. })
+        ));
+        // An overflowing result is an error, not +inf.
+        let tiny = Limits::new(1e-300, 1e-300).unwrap();
+        assert!(bang_bang_time(1e300, &tiny).is_err());
     }
 }
