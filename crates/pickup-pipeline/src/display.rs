@@ -170,6 +170,12 @@ impl Format {
         )
     }
 
+    /// A point (m) in the file's unit, every coordinate rounded as [`Format::length_number`].
+    #[must_use]
+    pub fn point_number(&self, p: DVec3) -> [f64; 3] {
+        [p.x, p.y, p.z].map(|c| self.length_number(c))
+    }
+
     /// An angle (rad) as a number in the file's unit, without the unit.
     #[must_use]
     pub fn angle_value(&self, radians: f64) -> String {
@@ -305,6 +311,24 @@ pub fn time_value(seconds: f64) -> String {
 #[must_use]
 pub fn time(seconds: f64) -> String {
     format!("{} s", time_value(seconds))
+}
+
+/// A time (s) rounded to the printed 0.1 ms, as a number (JSON display values).
+#[must_use]
+pub fn time_number(seconds: f64) -> f64 {
+    rounded(seconds, TIME_DECIMALS)
+}
+
+/// A limit ratio rounded to the printed [`RATIO_DECIMALS`], as a number.
+#[must_use]
+pub fn ratio_number(x: f64) -> f64 {
+    rounded(x, RATIO_DECIMALS)
+}
+
+/// A percentage rounded to the printed [`PERCENT_DECIMALS`], as a number.
+#[must_use]
+pub fn percent_number(x: f64) -> f64 {
+    rounded(x, PERCENT_DECIMALS)
 }
 
 /// A limit ratio (`|value| / limit`): `0.9940`.

@@ -7,12 +7,13 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 use serde::Serialize;
 
+use crate::display::{self, Format};
 use crate::html::HtmlTable;
 use crate::output::{OutputError, write_set};
 use crate::plot::{Panel, PlotError, Series, render};
 use crate::run::PipelineError;
 use crate::run::{Outcome, PlannerRun};
-use crate::scenario::Scenario;
+use crate::scenario::{Motion, Scenario};
 use crate::summary;
 
 use crate::timing::{LIMIT_SLACK, TimingError};
@@ -74,7 +75,11 @@ pub const OUTPUT_FILES: &[&str] = &[
     "report.html",
 ];
 
-/// `report.json` (in the scenario's units; `time` in seconds).
+/// `report.json` (in the scenario's units; `time` in seconds). Its display values are rounded
+/// as the text prints them ([`crate::display`]): lengths to 0.01 mm in the file's unit,
+/// angles (and angular rates) to 0.001 deg or 1e-5 rad, times to 0.1 ms, limit ratios to
+/// [`display::RATIO_DECIMALS`] and percentages to [`display::PERCENT_DECIMALS`] decimals. The
+/// samples at full precision are in `trajectory.csv`.
 #[derive(Debug, Clone, Serialize)]
 pub struct JsonReport {
     /// Scenario name.
@@ -95,8 +100,22 @@ pub struct JsonReport {
     pub joints: Vec<Vec<f64>>,
     /// Timing method (`cosine-ga`, `fixed-ga`, `linear-ga`, `exact`).
     pub timing_method: String,
-    /// `rest-to-rest` or `via`.
+    /// `rest-to-rest`, `via`, `smooth` or `optimal`.
     pub motion: String,
+    /// The spline's knots and pieces (`smooth` and `optimal` motion only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spline: Option<JsonSpline>,
+    /// The physical lower bound of the whole move (s): the slowest joint's time-optimal
+    /// rest-to-rest (bang-bang) time from the first path point to the last
+    /// ([`summary::lower_bound`]); absent when it is undefined.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lower_bound_time: Option<f64>,
+    /// The joint that sets the lower bound (1-based).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lower_bound_joint: Option<usize>,
+    /// `total_time / lower_bound_time` (`>= 1`); absent when the bound is 0.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lower_bound_ratio: Option<f64>,
     /// Per segment.
     pub segments: Vec<JsonSegment>,
     /// Optimised total (s).
@@ -232,6 +251,55 @@ pub struct JsonSegment {
     pub oracle_calls: u64,
 }
 
+/// The knots of a spline motion, read from the trajectory itself.
+#[derive(Debug, Clone, Serialize)]
+pub struct JsonSpline {
+    /// Time of every knot from the start (s): 0, then the end of every piece.
+    pub knot_times: Vec<f64>,
+    /// Duration of every piece (s).
+    pub durations: Vec<f64>,
+    /// Joint angles at every knot `[[q1..qN], ...]` (angle unit).
+    pub knots: Vec<Vec<f64>>,
+}
+
+/// The spline block of an outcome whose motion is `smooth` or `optimal`.
+fn spline_json(o: &Outcome, f: &Format) -> Option<JsonSpline> {
+    if !matches!(o.scenario.timing.motion, Motion::Smooth | Motion::Optimal) {
+        return None;
+    }
+    let traj = &o.trajectory;
+    let segments = traj.segments();
+    let mut knots: Vec<Vec<f64>> = segments
+        .iter()
+        .map(|seg| {
+            seg.joints()
+                .iter()
+                .map(|q| f.angle_number(q.position(0.0)))
+                .collect()
+        })
+        .collect();
+    knots.extend(segments.last().map(|seg| {
+        seg.joints()
+            .iter()
+            .map(|q| f.angle_number(q.position(seg.duration())))
+            .collect()
+    }));
+    let mut knot_times: Vec<f64> = traj
+        .segment_starts()
+        .iter()
+        .map(|&t| display::time_number(t))
+        .collect();
+    knot_times.push(display::time_number(traj.total_duration()));
+    Some(JsonSpline {
+        knot_times,
+        durations: segments
+            .iter()
+            .map(|seg| display::time_number(seg.duration()))
+            .collect(),
+        knots,
+    })
+}
+
 /// Verification block of the JSON report.
 #[derive(Debug, Clone, Serialize)]
 pub struct JsonVerification {
@@ -273,14 +341,15 @@ fn point(s: &Scenario, p: glam::DVec3) -> [f64; 3] {
 }
 
 fn planner_json(s: &Scenario, run: &PlannerRun) -> JsonPlanner {
+    let f = Format::new(s.units);
     JsonPlanner {
         method: run.method.name().to_string(),
         status: run.plan.status.label().to_string(),
         steps: run.plan.stats.steps,
         sub_targets: run.plan.stats.sub_targets.len(),
-        length: s.to_file_length(run.plan.stats.length),
-        min_clearance: s.to_file_length(run.min_clearance),
-        planning_time_s: run.plan.stats.planning_time_s,
+        length: f.length_number(run.plan.stats.length),
+        min_clearance: f.length_number(run.min_clearance),
+        planning_time_s: display::time_number(run.plan.stats.planning_time_s),
     }
 }
 
@@ -297,8 +366,8 @@ fn units_json(s: &Scenario) -> JsonUnits {
 /// [`Verification::violations`], whose sentences they carry).
 #[must_use]
 pub fn violation_failures(s: &Scenario, v: &Verification) -> Vec<JsonFailure> {
-    let (l, lu) = (s.units.length.metres(), s.units.length.symbol());
-    let (a, au) = (s.units.angle.radians(), s.units.angle.symbol());
+    let f = Format::new(s.units);
+    let (lu, au) = (f.length_unit(), f.angle_unit());
     let mut out = Vec::new();
     for (kind, unit, u) in [
         ("velocity-limit", format!("{au}/s"), v.velocity),
@@ -310,9 +379,9 @@ pub fn violation_failures(s: &Scenario, v: &Verification) -> Vec<JsonFailure> {
                 kind: kind.into(),
                 joint: Some(u.joint + 1),
                 segment: Some(u.segment + 1),
-                time: Some(u.time),
-                value: Some(u.value.abs() / a),
-                limit: Some(u.limit / a),
+                time: Some(display::time_number(u.time)),
+                value: Some(f.angle_number(u.value.abs())),
+                limit: Some(f.angle_number(u.limit)),
                 unit: Some(unit),
                 ..JsonFailure::default()
             });
@@ -326,7 +395,7 @@ pub fn violation_failures(s: &Scenario, v: &Verification) -> Vec<JsonFailure> {
             kind: "position-limit".into(),
             joint: Some(j + 1),
             segment: Some(seg + 1),
-            value: Some(-m / a),
+            value: Some(f.angle_number(-m)),
             limit: Some(0.0),
             unit: Some(au.to_string()),
             ..JsonFailure::default()
@@ -337,9 +406,9 @@ pub fn violation_failures(s: &Scenario, v: &Verification) -> Vec<JsonFailure> {
             kind: "tool-clearance".into(),
             obstacle: Some(c.obstacle),
             obstacle_key: Some(format!("obstacles[{}]", c.obstacle)),
-            time: Some(c.time),
-            value: Some(c.lower_bound / l),
-            limit: Some(v.required_clearance / l),
+            time: Some(display::time_number(c.time)),
+            value: Some(f.length_number(c.lower_bound)),
+            limit: Some(f.length_number(v.required_clearance)),
             unit: Some(lu.to_string()),
             ..JsonFailure::default()
         });
@@ -350,8 +419,8 @@ pub fn violation_failures(s: &Scenario, v: &Verification) -> Vec<JsonFailure> {
             arm_piece: Some(c.link.map_or(0, |i| i + 1)),
             obstacle: Some(c.obstacle),
             obstacle_key: Some(format!("obstacles[{}]", c.obstacle)),
-            time: Some(c.time),
-            value: Some(c.lower_bound / l),
+            time: Some(display::time_number(c.time)),
+            value: Some(f.length_number(c.lower_bound)),
             limit: Some(0.0),
             unit: Some(lu.to_string()),
             ..JsonFailure::default()
@@ -367,9 +436,13 @@ pub fn violation_failures(s: &Scenario, v: &Verification) -> Vec<JsonFailure> {
 #[must_use]
 pub fn json(o: &Outcome) -> JsonReport {
     let s = &o.scenario;
+    let f = Format::new(s.units);
     let v = &o.verification;
     let total = o.timing.total();
     let baseline = o.timing.baseline_total();
+    let time = display::time_number;
+    let times = |h: &[f64]| h.iter().map(|&h| time(h)).collect::<Vec<_>>();
+    let bound = summary::lower_bound(o);
     JsonReport {
         scenario: s.name.clone(),
         description: s.description.clone(),
@@ -382,14 +455,20 @@ pub fn json(o: &Outcome) -> JsonReport {
         failures: violation_failures(s, v),
         units: units_json(s),
         planner: planner_json(s, &o.planner),
-        path: o.path.iter().map(|&p| point(s, p)).collect(),
+        path: o.path.iter().map(|&p| f.point_number(p)).collect(),
         joints: o
             .joints
             .iter()
-            .map(|q| q.iter().map(|&a| s.to_file_angle(a)).collect())
+            .map(|q| q.iter().map(|&a| f.angle_number(a)).collect())
             .collect(),
         timing_method: s.timing.method.name().into(),
         motion: s.timing.motion.name().into(),
+        spline: spline_json(o, &f),
+        lower_bound_time: bound.map(|b| time(b.time)),
+        lower_bound_joint: bound.map(|b| b.joint + 1),
+        lower_bound_ratio: bound
+            .and_then(|b| b.ratio(total))
+            .map(display::ratio_number),
         segments: o
             .timing
             .segments
@@ -397,30 +476,30 @@ pub fn json(o: &Outcome) -> JsonReport {
             .map(|seg| JsonSegment {
                 from: seg.from + 1,
                 to: seg.from + 2,
-                baseline: seg.baseline,
-                joint_times: seg.joint_times.clone(),
-                duration: seg.duration,
-                exact_joint_times: seg.exact_joint_times.clone(),
-                exact_duration: seg.exact_duration,
-                ga_joint_times: seg.ga.iter().map(|g| g.ga_duration).collect(),
+                baseline: time(seg.baseline),
+                joint_times: times(&seg.joint_times),
+                duration: time(seg.duration),
+                exact_joint_times: times(&seg.exact_joint_times),
+                exact_duration: time(seg.exact_duration),
+                ga_joint_times: seg.ga.iter().map(|g| time(g.ga_duration)).collect(),
                 oracle_calls: seg.ga.iter().map(|g| g.oracle_calls + g.refine_calls).sum(),
             })
             .collect(),
-        total_time: total,
-        baseline_total_time: baseline,
-        reduction_percent: 100.0 * (baseline - total) / baseline,
-        exact_total_time: o.timing.exact_total(),
+        total_time: time(total),
+        baseline_total_time: time(baseline),
+        reduction_percent: display::percent_number(100.0 * (baseline - total) / baseline),
+        exact_total_time: time(o.timing.exact_total()),
         verification: JsonVerification {
-            max_velocity_ratio: v.max_velocity_ratio(),
-            max_acceleration_ratio: v.max_acceleration_ratio(),
-            max_jerk_ratio: v.jerk.map(|u| u.ratio()),
-            min_clearance: v.tool.map(|a| s.to_file_length(a.clearance)),
-            min_clearance_bound: v.tool.map(|a| s.to_file_length(a.lower_bound)),
-            min_link_clearance: v.links.map(|a| s.to_file_length(a.clearance)),
-            min_link_clearance_bound: v.links.map(|a| s.to_file_length(a.lower_bound)),
+            max_velocity_ratio: display::ratio_number(v.max_velocity_ratio()),
+            max_acceleration_ratio: display::ratio_number(v.max_acceleration_ratio()),
+            max_jerk_ratio: v.jerk.map(|u| display::ratio_number(u.ratio())),
+            min_clearance: v.tool.map(|a| f.length_number(a.clearance)),
+            min_clearance_bound: v.tool.map(|a| f.length_number(a.lower_bound)),
+            min_link_clearance: v.links.map(|a| f.length_number(a.clearance)),
+            min_link_clearance_bound: v.links.map(|a| f.length_number(a.lower_bound)),
             collision_free: v.collision_free(),
             within_limits: v.within_limits(),
-            min_position_margin: v.position_margin.map(|(_, _, m)| s.to_file_angle(m)),
+            min_position_margin: v.position_margin.map(|(_, _, m)| f.angle_number(m)),
             samples: v.samples,
             sample_rate: s.output.sample_rate,
             violations: v.violations(s.units),
@@ -482,9 +561,10 @@ pub fn markdown(o: &Outcome) -> String {
     crate::markdown::render(o)
 }
 
-/// `trajectory.csv` at the output sample rate, every column named with its unit in the
-/// scenario file's units: `t_s, q1_deg .. qN_deg, v1_deg_s .., a1_deg_s2 .., x_cm, y_cm,
-/// z_cm` (with `rad` / `m` / `mm` as the file says).
+/// `trajectory.csv` at the output sample rate, at full precision (not rounded as the display
+/// values), every column named with its unit in the scenario file's units: `t_s, q1_deg ..
+/// qN_deg, v1_deg_s .., a1_deg_s2 .., j1_deg_s3 .., x_cm, y_cm, z_cm` (with `rad` / `m` /
+/// `mm` as the file says). The jerk at a knot, where it may jump, is the next piece's.
 ///
 /// # Errors
 /// [`ReportError`] for sampling or kinematics errors.
@@ -503,6 +583,7 @@ pub fn trajectory_csv(o: &Outcome) -> Result<String, ReportError> {
         ("q", au.to_string()),
         ("v", format!("{au}_s")),
         ("a", format!("{au}_s2")),
+        ("j", format!("{au}_s3")),
     ] {
         for j in 1..=dof {
             let _ = write!(out, ",{prefix}{j}_{unit}");
@@ -511,7 +592,15 @@ pub fn trajectory_csv(o: &Outcome) -> Result<String, ReportError> {
     let _ = writeln!(out, ",x_{lu},y_{lu},z_{lu}");
     for sample in &samples {
         let _ = write!(out, "{:.6}", sample.t);
-        for col in [&sample.position, &sample.velocity, &sample.acceleration] {
+        let jerk: Vec<f64> = (0..dof)
+            .map(|j| crate::plot::jerk_at(o, sample.t, j))
+            .collect();
+        for col in [
+            &sample.position,
+            &sample.velocity,
+            &sample.acceleration,
+            &jerk,
+        ] {
             for &x in col {
                 let _ = write!(out, ",{:.9}", s.to_file_angle(x));
             }
@@ -603,12 +692,6 @@ fn failed_path(e: &PipelineError) -> Option<(&PlannerRun, &[DVec3])> {
     }
 }
 
-/// `(x, y, z) unit` in the scenario's length unit.
-fn point_text(s: &Scenario, p: DVec3) -> String {
-    let [x, y, z] = point(s, p);
-    format!("({x}, {y}, {z}) {}", s.units.length.symbol())
-}
-
 fn timing_failure(e: &TimingError) -> JsonFailure {
     let message = e.to_string();
     match *e {
@@ -623,8 +706,8 @@ fn timing_failure(e: &TimingError) -> JsonFailure {
             message,
             segment: Some(segment),
             joint,
-            value: Some(exact),
-            limit: Some(tf),
+            value: Some(display::time_number(exact)),
+            limit: Some(display::time_number(tf)),
             unit: Some("s".into()),
             ..JsonFailure::default()
         },
@@ -647,6 +730,7 @@ fn timing_failure(e: &TimingError) -> JsonFailure {
 /// rejects), which are not plan failures.
 #[must_use]
 pub fn failed_json(s: &Scenario, e: &PipelineError) -> Option<JsonFailedPlan> {
+    let f = Format::new(s.units);
     let (status, failure) = match e {
         PipelineError::NotReached {
             status,
@@ -659,23 +743,23 @@ pub fn failed_json(s: &Scenario, e: &PipelineError) -> Option<JsonFailedPlan> {
                 apf_plan::Status::LocalMinimum { obstacle, .. } => obstacle,
                 _ => None,
             };
-            let lu = s.units.length.symbol();
+            let lu = f.length_unit();
             (
                 "planner-failed",
                 JsonFailure {
                     kind: "planner-not-reached".into(),
                     message: format!(
                         "the {} planner did not reach the goal: {} after {steps} steps at {}, \
-                         {:.4} {lu} from the goal",
+                         {} from the goal",
                         s.planner.method.name(),
                         status.label(),
-                        point_text(s, *stop),
-                        s.to_file_length(*goal_distance),
+                        f.point(*stop),
+                        f.length(*goal_distance),
                     ),
                     obstacle,
                     obstacle_key: obstacle.map(|i| format!("obstacles[{i}]")),
-                    position: Some(point(s, *stop)),
-                    value: Some(s.to_file_length(*goal_distance)),
+                    position: Some(f.point_number(*stop)),
+                    value: Some(f.length_number(*goal_distance)),
                     limit: Some(0.0),
                     unit: Some(lu.to_string()),
                     ..JsonFailure::default()
@@ -692,12 +776,13 @@ pub fn failed_json(s: &Scenario, e: &PipelineError) -> Option<JsonFailedPlan> {
             JsonFailure {
                 kind: "ik-unreachable".into(),
                 message: format!(
-                    "inverse kinematics: path point {} at {} has no joint solution: {source}",
+                    "inverse kinematics: path point {} at {} has no joint solution: {}",
                     index + 1,
-                    point_text(s, *p)
+                    f.point(*p),
+                    display::kin_error(&f, source)
                 ),
                 path_point: Some(index + 1),
-                position: Some(point(s, *p)),
+                position: Some(f.point_number(*p)),
                 ..JsonFailure::default()
             },
         ),
@@ -733,7 +818,9 @@ pub fn failed_json(s: &Scenario, e: &PipelineError) -> Option<JsonFailedPlan> {
         status: status.into(),
         units: units_json(s),
         planner: run.map(|(r, _)| planner_json(s, r)),
-        path: run.map_or_else(Vec::new, |(_, p)| p.iter().map(|&x| point(s, x)).collect()),
+        path: run.map_or_else(Vec::new, |(_, p)| {
+            p.iter().map(|&x| f.point_number(x)).collect()
+        }),
         failures: vec![failure],
     })
 }

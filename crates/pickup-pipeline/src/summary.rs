@@ -85,6 +85,61 @@ pub fn baseline(o: &Outcome) -> Baseline {
     }
 }
 
+/// The physical lower bound of the whole move from the first path point to the last: the
+/// slowest joint's time-optimal rest-to-rest (bang-bang or trapezoid) time,
+/// [`quintic::rest_to_rest::bang_bang_time`]. No motion between the same ends within the
+/// velocity and acceleration limits is faster, whatever the path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LowerBound {
+    /// The bound (s).
+    pub time: f64,
+    /// The joint that sets it (0-based).
+    pub joint: usize,
+}
+
+impl LowerBound {
+    /// `total / bound` (`>= 1`); `None` when the bound is 0 (start and goal equal).
+    #[must_use]
+    pub fn ratio(&self, total: f64) -> Option<f64> {
+        (self.time > 0.0).then(|| total / self.time)
+    }
+}
+
+/// The [`LowerBound`] of an outcome; `None` without a robot's limits or path points, or when
+/// quintic rejects the input.
+#[must_use]
+pub fn lower_bound(o: &Outcome) -> Option<LowerBound> {
+    let limits = &o.scenario.robot.as_ref()?.limits;
+    let (first, last) = (o.joints.first()?, o.joints.last()?);
+    let mut best: Option<LowerBound> = None;
+    for (joint, ((&a, &b), l)) in first.iter().zip(last).zip(limits).enumerate() {
+        let time = quintic::rest_to_rest::bang_bang_time(b - a, l).ok()?;
+        if best.is_none_or(|x| time > x.time) {
+            best = Some(LowerBound { time, joint });
+        }
+    }
+    best
+}
+
+/// The motion's line: its name, the total, the lower bound and the ratio to it.
+#[must_use]
+pub fn motion_line(o: &Outcome) -> String {
+    let total = o.timing.total();
+    let name = o.scenario.timing.motion.name();
+    match lower_bound(o) {
+        Some(b) => format!(
+            "motion {name}: total {}; lower bound {} (joint {}'s bang-bang rest-to-rest time \
+             from start to goal), total / bound {}",
+            display::time(total),
+            display::time(b.time),
+            b.joint + 1,
+            b.ratio(total)
+                .map_or_else(|| display::NOT_A_NUMBER.into(), display::ratio)
+        ),
+        None => format!("motion {name}: total {}", display::time(total)),
+    }
+}
+
 /// The planner's line: method, status, steps, length and the path's clearance.
 #[must_use]
 pub fn planner_line(o: &Outcome) -> String {
@@ -274,6 +329,7 @@ pub fn verdict(o: &Outcome) -> Verdict {
     let f = Format::new(s.units);
     let v = &o.verification;
     let mut lines = vec![
+        motion_line(o),
         baseline_line(o),
         format!(
             "verification at {} Hz ({} samples) and exact extrema: max |v|/vmax {}, max |a|/amax {}",

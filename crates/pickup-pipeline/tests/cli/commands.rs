@@ -169,7 +169,8 @@ fn out_writes_every_file_whole() {
         lines.next(),
         Some(
             "t_s,q1_deg,q2_deg,q3_deg,q4_deg,q5_deg,v1_deg_s,v2_deg_s,v3_deg_s,v4_deg_s,v5_deg_s,\
-             a1_deg_s2,a2_deg_s2,a3_deg_s2,a4_deg_s2,a5_deg_s2,x_cm,y_cm,z_cm"
+             a1_deg_s2,a2_deg_s2,a3_deg_s2,a4_deg_s2,a5_deg_s2,j1_deg_s3,j2_deg_s3,j3_deg_s3,\
+             j4_deg_s3,j5_deg_s3,x_cm,y_cm,z_cm"
         )
     );
     let rows: Vec<Vec<f64>> = lines
@@ -181,17 +182,54 @@ fn out_writes_every_file_whole() {
     );
     let (first, last) = (&rows[0], rows.last().expect("rows"));
     assert_close!(first[0], 0.0, 0.0, "first t");
-    assert_close!(last[0], f(&json["total_time"]), 1e-6, "last t");
+    // The CSV keeps 6 decimals of t; report.json rounds the total to 0.1 ms.
+    assert_close!(last[0], f(&json["total_time"]), 1e-6 + HALF_S, "last t");
     for (k, v) in [59.0, 0.0, 15.0].iter().enumerate() {
-        assert_close!(first[16 + k], *v, 1e-6, "start point (cm)");
+        assert_close!(first[21 + k], *v, 1e-6, "start point (cm)");
     }
     for (k, v) in [45.0, 20.0, 0.0].iter().enumerate() {
-        assert_close!(last[16 + k], *v, 1e-6, "goal point (cm)");
+        assert_close!(last[21 + k], *v, 1e-6, "goal point (cm)");
     }
+    // Jerk columns: at t = 0 the rest-to-rest quintic's jerk is 60 D / h^3 (docs/PAPER.md
+    // §3), D and h from report.json (rounded: 1e-3 relative is far above that rounding).
+    let h = f(&json["segments"][0]["duration"]);
+    for j in 0..5 {
+        let d = f(&json["joints"][1][j]) - f(&json["joints"][0][j]);
+        let want = 60.0 * d / h.powi(3);
+        assert_close!(
+            first[16 + j],
+            want,
+            1e-3 * want.abs() + 1e-6,
+            "jerk of joint {} at 0",
+            j + 1
+        );
+    }
+    // Between samples the acceleration changes by the integral of the jerk (trapezoid rule);
+    // only the pairs that straddle a knot, where the jerk jumps, may differ.
+    let jmax = rows
+        .iter()
+        .flat_map(|r| r[16..21].iter().map(|x| x.abs()))
+        .fold(0.0, f64::max);
+    let mut straddles = 0;
+    for w in rows.windows(2) {
+        let dt = w[1][0] - w[0][0];
+        let off = (0..5).any(|j| {
+            let fd = w[1][11 + j] - w[0][11 + j];
+            let integral = 0.5 * (w[0][16 + j] + w[1][16 + j]) * dt;
+            (fd - integral).abs() > 1e-3 * jmax * dt
+        });
+        straddles += usize::from(off);
+    }
+    let knots = json["segments"].as_array().expect("segments").len() - 1;
+    assert!(
+        straddles <= knots,
+        "{straddles} sample pairs where jerk is not the acceleration's derivative ({knots} knots)"
+    );
     // Velocities in the CSV never exceed the limits (deg/s).
     for row in &rows {
         for j in 0..5 {
             assert!(row[6 + j].abs() <= paper::TABLE1_MAX_VELOCITY_DEG[j] * (1.0 + 1e-9));
+            assert!(row[16 + j].is_finite());
             assert!(row[11 + j].abs() <= paper::TABLE1_MAX_ACCELERATION_DEG[j] * (1.0 + 1e-9));
         }
     }
@@ -266,7 +304,9 @@ fn custom_chain_plans_with_numeric_ik_like_the_preset() {
         let fk = paper_fk_cm(&vec_f(q));
         let p = vec_f(p);
         for k in 0..3 {
-            assert_close!(fk[k], p[k], 1e-4, "custom chain FK axis {k}");
+            // Numeric IK's 1e-4 cm, and the rounding of the printed angles and points.
+            let tol = 1e-4 + fk_rounding_tolerance(5, PAPER_ARM_REACH_CM, HALF_CM);
+            assert_close!(fk[k], p[k], tol, "custom chain FK axis {k}");
         }
     }
     assert_eq!(custom["verification"]["verified"], true);
@@ -324,7 +364,10 @@ fn planar_chain_with_a_free_approach_plans_by_position() {
     {
         let q: Vec<f64> = vec_f(q).iter().map(|d| d.to_radians()).collect();
         let p = vec_f(p);
-        assert_close!(0.3 * (q[0].cos() + (q[0] + q[1]).cos()), p[0], 1e-6, "x");
-        assert_close!(0.3 * (q[0].sin() + (q[0] + q[1]).sin()), p[1], 1e-6, "y");
+        // Numeric IK's 1e-6 m, and the rounding of the printed angles (0.001 deg) and points
+        // (1e-5 m): no point is farther than 0.6 m from an axis.
+        let tol = 1e-6 + fk_rounding_tolerance(2, 0.6, HALF_M);
+        assert_close!(0.3 * (q[0].cos() + (q[0] + q[1]).cos()), p[0], tol, "x");
+        assert_close!(0.3 * (q[0].sin() + (q[0] + q[1]).sin()), p[1], tol, "y");
     }
 }

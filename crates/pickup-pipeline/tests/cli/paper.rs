@@ -54,48 +54,67 @@ fn general_obstacle_reproduces_tables_4_to_7() {
                 j + 1
             );
         }
+        // The JSON rounds angles to 0.001 deg and points to 0.001 cm: the re-checks allow
+        // half a unit of each printed digit, propagated.
         let fk = paper_fk_cm(&q);
         let p = vec_f(p);
+        let fk_tol = fk_rounding_tolerance(5, PAPER_ARM_REACH_CM, HALF_CM);
         for k in 0..3 {
-            assert_close!(fk[k], p[k], 1e-6, "FK of point {} axis {k}", row.label);
+            assert_close!(fk[k], p[k], fk_tol, "FK of point {} axis {k}", row.label);
         }
         assert_close!(
             q[1] + q[2] + q[3],
             0.0,
-            1e-9,
+            3.0 * HALF_DEG,
             "tool vertical at point {}",
             row.label
         );
-        assert_close!(q[4], q[0], 1e-9, "theta5 = theta1 at point {}", row.label);
+        assert_close!(
+            q[4],
+            q[0],
+            2.0 * HALF_DEG,
+            "theta5 = theta1 at point {}",
+            row.label
+        );
     }
 
     // Tables 6 and 7: every joint time is the grid-rounded optimum recomputed here, the
     // segment lasts as long as its slowest joint.
     let segments = r["segments"].as_array().expect("segments");
     assert_eq!(segments.len(), 9);
+    // The optima are recomputed from the printed angles (rounded to 0.001 deg), the times
+    // compared with the printed times (0.1 ms): each within the spread that rounding allows.
     let mut exact_total = 0.0;
+    let mut exact_tol = 0.0;
     let mut grid_total = 0.0;
     for (i, s) in segments.iter().enumerate() {
         let (a, b) = (vec_f(&joints[i]), vec_f(&joints[i + 1]));
         let times = vec_f(&s["joint_times"]);
-        let mut exact_max = 0.0f64;
+        let (mut exact_max, mut max_tol) = (0.0f64, 0.0f64);
         for j in 0..5 {
-            let exact = rest_to_rest_optimum(
-                b[j] - a[j],
+            let (v, acc) = (
                 paper::TABLE1_MAX_VELOCITY_DEG[j],
                 paper::TABLE1_MAX_ACCELERATION_DEG[j],
             );
-            exact_max = exact_max.max(exact);
+            let exact = rest_to_rest_optimum(b[j] - a[j], v, acc);
+            let tol = optimum_rounding_tolerance(b[j] - a[j], v, acc);
+            if exact > exact_max {
+                (exact_max, max_tol) = (exact, tol);
+            }
             assert!(
-                times[j] >= exact - 1e-12,
+                times[j] >= exact - tol,
                 "segment {i} joint {j}: {} < optimum {exact}",
                 times[j]
             );
-            assert_close!(
-                times[j],
-                grid_ceil(exact),
-                1e-9,
-                "segment {i} joint {j} on the grid optimum"
+            // The grid optimum, unless the optimum lies within rounding of a grid point.
+            let grid = grid_ceil(exact);
+            let on_grid = (times[j] - grid).abs() <= HALF_S
+                || (grid_ceil(exact - tol) - times[j]).abs() <= HALF_S
+                || (grid_ceil(exact + tol) - times[j]).abs() <= HALF_S;
+            assert!(
+                on_grid,
+                "segment {i} joint {j}: {} not the grid optimum {grid}",
+                times[j]
             );
             let ga = f(&s["ga_joint_times"][j]);
             assert!(
@@ -112,15 +131,22 @@ fn general_obstacle_reproduces_tables_4_to_7() {
         );
         assert_close!(f(&s["baseline"]), 2.0, 0.0, "baseline");
         exact_total += exact_max;
+        exact_tol += max_tol;
         grid_total += duration;
     }
     let total = f(&r["total_time"]);
-    assert_close!(total, grid_total, 1e-9, "total");
-    assert_close!(f(&r["exact_total_time"]), exact_total, 1e-6, "exact total");
+    // A rounded total against a sum of rounded durations: ten roundings of 0.05 ms.
+    assert_close!(total, grid_total, 10.0 * HALF_S, "total");
+    assert_close!(
+        f(&r["exact_total_time"]),
+        exact_total,
+        exact_tol + HALF_S,
+        "exact total"
+    );
     assert_close!(f(&r["baseline_total_time"]), 18.0, 1e-12, "baseline total");
     // Done means: between the exact optimum and the paper's 8.72 s, at least 51.6 % shorter.
     assert!(
-        total >= exact_total && total <= 8.72,
+        total >= exact_total - exact_tol && total <= 8.72,
         "total {total} not in [{exact_total}, 8.72]"
     );
     assert!(

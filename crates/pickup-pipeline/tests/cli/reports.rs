@@ -369,3 +369,97 @@ fn an_infeasible_baseline_is_named_and_not_claimed_as_a_saving() {
     assert!(r.stdout.contains("above the exact rest-to-rest optimum"));
     assert_clean("slow arm", &r.stdout);
 }
+
+#[test]
+fn a_smooth_motion_reports_its_knots_the_lower_bound_and_the_ratio() {
+    let file = scenario_file(
+        "smooth-outputs",
+        &experiment_2().replace("motion = \"rest-to-rest\"", "motion = \"smooth\""),
+    );
+    let out = temp_dir("smooth-outputs-out").join("r");
+    let r = pickup(&["plan", &file, "--out", out.to_str().expect("utf-8")]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).expect("json"))
+            .expect("JSON");
+    assert_eq!(j["motion"], "smooth");
+    let spline = &j["spline"];
+    let (times, durations) = (vec_f(&spline["knot_times"]), vec_f(&spline["durations"]));
+    let knots = spline["knots"].as_array().expect("knots");
+    assert_eq!(times.len(), durations.len() + 1);
+    assert_eq!(knots.len(), times.len());
+    // Knot times are the running sums of the durations, ending at the total (every value
+    // rounded to 0.1 ms: one rounding per term).
+    let mut t = 0.0;
+    for (i, d) in durations.iter().enumerate() {
+        assert!(*d > 0.0);
+        assert_close!(times[i], t, (i as f64 + 1.0) * HALF_S, "knot {i}");
+        t += d;
+    }
+    let total = f(&j["total_time"]);
+    assert_close!(*times.last().expect("end"), total, HALF_S, "last knot");
+    // smooth passes through every path point: the knots are the joint table.
+    for (k, q) in knots.iter().zip(j["joints"].as_array().expect("joints")) {
+        for (a, b) in vec_f(k).iter().zip(vec_f(q)) {
+            assert_close!(*a, b, 2.0 * HALF_DEG, "knot angle");
+        }
+    }
+    // The lower bound, recomputed: joint by joint 2 sqrt(d / a) (triangle) or
+    // d / v + v / a (trapezoid) over the whole move, the slowest joint.
+    let (first, last) = (vec_f(&j["joints"][0]), vec_f(&knots[knots.len() - 1]));
+    let (mut bound, mut slowest) = (0.0f64, 0);
+    for k in 0..5 {
+        let (v, a) = (
+            paper::TABLE1_MAX_VELOCITY_DEG[k],
+            paper::TABLE1_MAX_ACCELERATION_DEG[k],
+        );
+        let d = (last[k] - first[k]).abs();
+        let t = if d <= v * v / a {
+            2.0 * (d / a).sqrt()
+        } else {
+            d / v + v / a
+        };
+        if t > bound {
+            (bound, slowest) = (t, k + 1);
+        }
+    }
+    // Issue 9: joint 3's 61.9 deg at 50 deg/s^2, 2.2255 s.
+    assert_eq!(slowest, 3);
+    assert_close!(bound, 2.2255, 1e-3, "experiment 2's physical limit");
+    // 2 sqrt(d / a) moves by d' / sqrt(d a) per unit of d: 2 HALF_DEG on d, 1e-3 s at most.
+    assert_close!(f(&j["lower_bound_time"]), bound, 1e-3, "lower bound");
+    assert_eq!(j["lower_bound_joint"], 3);
+    assert_close!(
+        f(&j["lower_bound_ratio"]),
+        total / f(&j["lower_bound_time"]),
+        1e-4,
+        "ratio"
+    );
+    assert!(f(&j["lower_bound_ratio"]) >= 1.0);
+    // The console names the motion and prints the bound and the ratio, as the JSON says.
+    assert!(
+        r.stdout.contains(&format!(
+            "motion smooth: total {total:.4} s; lower bound {:.4} s (joint 3's",
+            f(&j["lower_bound_time"])
+        )),
+        "{}",
+        r.stdout
+    );
+    assert!(
+        r.stdout
+            .contains(&format!("total / bound {:.4}", f(&j["lower_bound_ratio"])))
+    );
+    // The CSV carries the jerk in its own columns, with units.
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).expect("csv");
+    let header = csv.lines().next().expect("header");
+    assert!(header.contains(",a5_deg_s2,j1_deg_s3,") && header.contains(",j5_deg_s3,x_cm"));
+    // A rest-to-rest file has no spline block, but the bound all the same.
+    let rest = pickup(&["plan", EXP2, "--json"]).json();
+    assert!(rest.get("spline").is_none());
+    assert_close!(
+        f(&rest["lower_bound_time"]),
+        f(&j["lower_bound_time"]),
+        0.0,
+        "bound"
+    );
+}

@@ -198,7 +198,10 @@ fn a_planner_failure_is_reported_as_data() {
     let stop = vec_f(&fail["position"]);
     assert_eq!(stop, vec_f(&path[2]));
     let gap = ((stop[0] - 45.0).powi(2) + (stop[1] - 20.0).powi(2) + stop[2].powi(2)).sqrt();
-    assert!((f(&fail["value"]) - gap).abs() < 1e-9, "{fail}");
+    // Both rounded to 0.001 cm: the distance from the printed stop point is within half a
+    // unit of each printed digit, propagated (a distance moves at most as far as its point).
+    let gap_tol = 3f64.sqrt() * HALF_CM + HALF_CM;
+    assert!((f(&fail["value"]) - gap).abs() <= gap_tol, "{fail}");
     assert!(r.stderr.contains("did not reach"), "{}", r.stderr);
     // The plots that make sense: the path, nothing of a trajectory.
     assert_eq!(names(&out), ["path.svg", "report.json"]);

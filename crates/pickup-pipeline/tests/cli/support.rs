@@ -88,3 +88,39 @@ pub(crate) const GRID_STEP: f64 = 5.0 / 511.0;
 pub(crate) fn grid_ceil(h: f64) -> f64 {
     (h / GRID_STEP - 1e-9).ceil() * GRID_STEP
 }
+
+/// Half a unit of the last digit `report.json` keeps (its display values are rounded as the
+/// text prints them, README "Outputs"): angles to 0.001 deg, so a printed angle is within
+/// this of the plan's.
+pub(crate) const HALF_DEG: f64 = 0.0005;
+/// Half of 0.01 mm in cm (lengths in a cm file keep 3 decimals).
+pub(crate) const HALF_CM: f64 = 0.0005;
+/// Half of 0.01 mm in m (5 decimals).
+pub(crate) const HALF_M: f64 = 0.000_005;
+/// Half of 0.1 ms (times keep 4 decimals).
+pub(crate) const HALF_S: f64 = 0.000_05;
+
+/// The sum of the paper arm's link lengths (cm): d1 24 + a2 33 + a3 21 + a4 5 + d5 9. No
+/// point of the arm is farther than this from any joint axis.
+pub(crate) const PAPER_ARM_REACH_CM: f64 = 92.0;
+
+/// How far the tool point computed from `joints` angles, each rounded to within
+/// [`HALF_DEG`], can be from the point of the exact angles, when no point of the arm is
+/// farther than `reach` from any joint axis: `joints reach HALF_DEG` (in radians); plus
+/// `half_length`, the rounding of the printed point itself.
+pub(crate) fn fk_rounding_tolerance(joints: usize, reach: f64, half_length: f64) -> f64 {
+    #[allow(clippy::cast_precision_loss)]
+    let n = joints as f64;
+    n * reach * HALF_DEG.to_radians() + half_length
+}
+
+/// How much [`rest_to_rest_optimum`] can move when the two end angles of the move are each
+/// rounded to within [`HALF_DEG`]: its spread over `|d| ± 2 HALF_DEG`, plus the rounding of a
+/// printed time ([`HALF_S`]).
+pub(crate) fn optimum_rounding_tolerance(d: f64, v: f64, a: f64) -> f64 {
+    let (lo, hi) = (
+        (d.abs() - 2.0 * HALF_DEG).max(0.0),
+        d.abs() + 2.0 * HALF_DEG,
+    );
+    rest_to_rest_optimum(hi, v, a) - rest_to_rest_optimum(lo, v, a) + HALF_S
+}

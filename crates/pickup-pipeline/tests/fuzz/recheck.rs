@@ -150,6 +150,16 @@ fn arm_points(q: &[f64]) -> [[f64; 3]; 6] {
 
 /// Re-checks a verified plan; `Ok(problems)` lists every violation found (empty: the plan
 /// holds).
+/// The number of columns of `trajectory.csv` and the index of its `x_*` column.
+fn tool_columns(csv: &str) -> (usize, usize) {
+    let header: Vec<&str> = csv.lines().next().unwrap_or("").split(',').collect();
+    let x = header
+        .iter()
+        .position(|c| c.starts_with("x_"))
+        .unwrap_or(header.len());
+    (header.len(), x)
+}
+
 pub(crate) fn recheck(scenario: &str, csv: &str) -> Result<Vec<String>, Skip> {
     let t: Table = scenario.parse().map_err(|_| Skip::Unreadable("toml"))?;
     if get(&t, &["robot", "links"]).is_some() {
@@ -218,13 +228,19 @@ pub(crate) fn recheck(scenario: &str, csv: &str) -> Result<Vec<String>, Skip> {
 
     let mut rows: Vec<Vec<f64>> = Vec::new();
     let mut problems = Vec::new();
+    // Columns found by their names: t, q1..q5 first, the tool point `x_*, y_*, z_*` wherever
+    // the header puts it (after the velocity, acceleration and jerk columns).
+    let (columns, x) = tool_columns(csv);
     for (i, line) in csv.lines().enumerate().skip(1) {
         let row: Vec<f64> = line
             .split(',')
             .map(|x| x.parse().unwrap_or(f64::NAN))
             .collect();
-        if row.len() != 19 || row.iter().any(|x| !x.is_finite()) {
-            problems.push(format!("csv line {}: not 19 finite numbers: {line}", i + 1));
+        if row.len() != columns || row.iter().any(|x| !x.is_finite()) {
+            problems.push(format!(
+                "csv line {}: not {columns} finite numbers: {line}",
+                i + 1
+            ));
             return Ok(problems);
         }
         rows.push(row);
@@ -291,7 +307,7 @@ pub(crate) fn recheck(scenario: &str, csv: &str) -> Result<Vec<String>, Skip> {
         }
         let qr: Vec<f64> = q.iter().map(|x| x * angle).collect();
         let points = arm_points(&qr);
-        let tool = [row[16] * length, row[17] * length, row[18] * length];
+        let tool = [row[x] * length, row[x + 1] * length, row[x + 2] * length];
         let fk_gap = (0..3)
             .map(|i| (tool[i] - points[5][i]).powi(2))
             .sum::<f64>()
@@ -359,9 +375,12 @@ fn recheck_accepts_a_verified_plan_and_rejects_a_doctored_one() {
     // A sphere on the tool's path: the tool and the last arm piece are seen inside it.
     let lines: Vec<&str> = csv.lines().collect();
     let mid: Vec<&str> = lines[lines.len() / 2].split(',').collect();
+    let (_, x) = tool_columns(&csv);
     let blocked = format!(
         "{text}\n[[obstacles]]\nshape = \"sphere\"\ncenter = [{}, {}, {}]\nradius = 1\n",
-        mid[16], mid[17], mid[18]
+        mid[x],
+        mid[x + 1],
+        mid[x + 2]
     );
     let problems = recheck(&blocked, &csv).expect("readable");
     assert!(
