@@ -76,7 +76,33 @@ fn non_numbers(text: &str) -> Vec<String> {
         .collect()
 }
 
+/// Float noise of any kind: a run of [`NOISE_DIGITS`] or more digits (with or without a
+/// decimal point inside it, as `0.30000000000000004` or `58999999999999996`).
+fn digit_run(text: &str) -> Option<String> {
+    let mut run = String::new();
+    for c in text.chars().chain(std::iter::once(' ')) {
+        if c.is_ascii_digit() || (c == '.' && !run.is_empty()) {
+            run.push(c);
+        } else {
+            if run.chars().filter(char::is_ascii_digit).count() >= NOISE_DIGITS {
+                return Some(run);
+            }
+            run.clear();
+        }
+    }
+    None
+}
+
+/// Digits in a row that only float noise produces (an f64 prints at most 17 significant
+/// digits; the reports keep 9 or fewer).
+const NOISE_DIGITS: usize = 15;
+
 fn assert_clean(what: &str, text: &str) {
+    assert!(
+        digit_run(text).is_none(),
+        "{what}: a run of {NOISE_DIGITS}+ digits {:?}",
+        digit_run(text)
+    );
     assert!(
         long_decimals(text).is_none(),
         "{what}: float noise {:?}\n{text}",
@@ -94,6 +120,34 @@ fn table_after<'a>(text: &'a str, caption: &str) -> Vec<Vec<&'a str>> {
         .take_while(|l| !l.trim().is_empty())
         .map(|l| l.split_whitespace().collect())
         .collect()
+}
+
+#[test]
+fn the_noise_checks_catch_float_noise_and_pass_printed_values() {
+    for noisy in [
+        "x 0.30000000000000004",
+        "[58.99999999999999, 0]",
+        "1e-17 58999999999999996",
+    ] {
+        assert!(
+            digit_run(noisy).is_some() || long_decimals(noisy).is_some(),
+            "{noisy}"
+        );
+    }
+    assert!(digit_run("[58.99999999999999, 0]").is_some());
+    assert_eq!(non_numbers("min clearance inf cm"), ["inf"]);
+    assert_eq!(non_numbers("x = NaN, -0.000"), ["NaN", "-0.000"]);
+    for clean in [
+        "59.000 cm, 2.458 deg, 5.1011 s",
+        "samples 8632 at 1000 Hz",
+        "infeasible",
+    ] {
+        assert!(
+            digit_run(clean).is_none() && long_decimals(clean).is_none(),
+            "{clean}"
+        );
+        assert!(non_numbers(clean).is_empty(), "{clean}");
+    }
 }
 
 #[test]
@@ -123,6 +177,22 @@ fn cm_and_mm_files_print_tables_and_messages_in_their_units_without_float_noise(
         // Angles to 0.001 deg.
         let angles = table_after(&run.stdout, "Joint angles");
         assert_eq!(angles[1][1].split('.').nth(1).map(str::len), Some(3));
+    }
+    // report.json in each file's units, without float noise either.
+    for (file, unit) in [(EXP2, "cm"), (mm_file.as_str(), "mm")] {
+        let r = pickup(&["plan", file, "--json"]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        assert_clean(&format!("{unit} report.json"), &r.stdout);
+        let j = r.json();
+        assert_eq!(j["units"]["length"], unit);
+        assert_eq!(j["units"]["angle"], "deg");
+        let start = vec_f(&j["path"][0]);
+        let k = if unit == "mm" { 10.0 } else { 1.0 };
+        assert_eq!(
+            start,
+            [59.0 * k, 0.0, 15.0 * k],
+            "{unit}: the file's start, exactly"
+        );
     }
     // The same path: the mm table is the cm table times 10, to the printed 0.01 mm.
     let (a, b) = (
@@ -242,6 +312,20 @@ fn no_obstacle_prints_no_inf() {
     assert_clean("tables", &r.stdout);
     let md = std::fs::read_to_string(out.join("report.md")).expect("md");
     assert_clean("report.md", &md);
+    // report.json: no clearance to speak of is `null`, never a number or `inf`.
+    let json = std::fs::read_to_string(out.join("report.json")).expect("json");
+    assert_clean("report.json", &json);
+    let j: serde_json::Value = serde_json::from_str(&json).expect("JSON");
+    assert!(
+        j["verification"]["min_clearance"].is_null(),
+        "{}",
+        j["verification"]
+    );
+    assert!(j["planner"]["min_clearance"].is_null(), "{}", j["planner"]);
+    for svg in ["path.svg", "joints.svg", "limits.svg", "tool.svg"] {
+        let text = std::fs::read_to_string(out.join(svg)).expect(svg);
+        assert!(!text.contains("inf<") && !text.contains("NaN"), "{svg}");
+    }
 }
 
 #[test]
@@ -278,6 +362,40 @@ fn svg_plots_of_experiment_2_stay_within_100_kb_without_negative_zero_ticks() {
 }
 
 #[test]
+fn svg_plots_of_smooth_jerk_limited_motions_and_experiment_3_stay_within_100_kb() {
+    let jerk = experiment_2()
+        .replace("motion = \"rest-to-rest\"", "motion = \"smooth\"")
+        .replace(
+            "max_acceleration = [50, 50, 50, 75, 75]",
+            "max_acceleration = [50, 50, 50, 75, 75]\nmax_jerk = [250, 250, 250, 375, 375]",
+        );
+    assert!(jerk.contains("max_jerk"), "the file's limits line moved");
+    let file = scenario_file("svg-jerk", &jerk);
+    for (name, file) in [
+        ("svg-jerk-out", file.as_str()),
+        ("svg-exp3-out", "scenarios/paper/local-minimum.toml"),
+    ] {
+        let out = plan_out(name, file, &[]);
+        for svg in ["path.svg", "joints.svg", "limits.svg", "tool.svg"] {
+            let text = std::fs::read_to_string(out.join(svg)).expect(svg);
+            assert!(text.len() < 100_000, "{name} {svg}: {} bytes", text.len());
+            assert!(
+                !text.contains("NaN") && !text.contains("inf<"),
+                "{name} {svg}"
+            );
+        }
+        let limits = std::fs::read_to_string(out.join("limits.svg")).expect("limits");
+        // Jerk is drawn: as a ratio to its limit where one is set, in deg/s³ otherwise.
+        let want = if name == "svg-jerk-out" {
+            "jerk / jmax"
+        } else {
+            "jerk (deg/s³)"
+        };
+        assert!(limits.contains(want), "{name}: limits.svg lacks {want}");
+    }
+}
+
+#[test]
 fn exact_timing_writes_no_ga_plot() {
     let out = plan_out("exact-no-ga", EXP2, &["--timing", "exact"]);
     assert!(!out.join("ga.svg").exists());
@@ -291,10 +409,27 @@ fn plan_out_writes_a_report_html_that_loads_nothing_from_the_network() {
     let page = std::fs::read_to_string(out.join("report.html")).expect("report.html");
     assert!(page.starts_with("<!DOCTYPE html>") || page.starts_with("<!doctype html>"));
     for bad in [
-        "http://", "https://", "//cdn", "<link", "src=", "@import", "url(",
+        "http://",
+        "https://",
+        "//cdn",
+        "<link",
+        "src=",
+        "@import",
+        "url(",
+        "fetch(",
+        "XMLHttpRequest",
+        "WebSocket",
+        "EventSource",
+        "sendBeacon",
+        "import(",
+        "<iframe",
+        "<object",
+        "<embed",
     ] {
         assert!(!page.contains(bad), "report.html contains {bad}");
     }
+    // One file: every script and style inline, nothing beside it that it needs.
+    assert!(page.contains("<script>") || page.contains("<script type=\"module\">"));
     // The tables, the plots and the scene are in the page.
     for want in [
         "Path points (cm)",
