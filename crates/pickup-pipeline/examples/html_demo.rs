@@ -205,6 +205,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         units: HtmlUnits {
             length: "cm".into(),
             angle: "deg".into(),
+            decimals: pickup_pipeline::html::HtmlDecimals::default(),
         },
         verdict: Verdict {
             passed: min_clearance > 0.0,

@@ -71,6 +71,50 @@ pub struct HtmlUnits {
     pub length: String,
     /// Angle unit symbol (`"deg"`, `"rad"`); joint values are in it.
     pub angle: String,
+    /// Decimals of the values shown at the scrubbed instant, as the text prints them.
+    #[serde(default)]
+    pub decimals: HtmlDecimals,
+}
+
+impl HtmlUnits {
+    /// The symbols and printed precision of `units` ([`crate::display`]).
+    #[must_use]
+    pub fn of(units: crate::scenario::Units) -> Self {
+        Self {
+            length: units.length.symbol().into(),
+            angle: units.angle.symbol().into(),
+            decimals: HtmlDecimals {
+                length: crate::display::length_decimals(units.length),
+                angle: crate::display::angle_decimals(units.angle),
+                ..HtmlDecimals::default()
+            },
+        }
+    }
+}
+
+/// Decimals of each kind of value the page prints (the precision of [`crate::display`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct HtmlDecimals {
+    /// Lengths in the length unit (0.01 mm).
+    pub length: usize,
+    /// Angles in the angle unit (0.001 deg or 1e-5 rad).
+    pub angle: usize,
+    /// Times in seconds (0.1 ms).
+    pub time: usize,
+    /// Limit ratios.
+    pub ratio: usize,
+}
+
+impl Default for HtmlDecimals {
+    /// The precision of a cm / deg file.
+    fn default() -> Self {
+        Self {
+            length: crate::display::length_decimals(crate::scenario::LengthUnit::Cm),
+            angle: crate::display::DEGREE_DECIMALS,
+            time: crate::display::TIME_DECIMALS,
+            ratio: crate::display::RATIO_DECIMALS,
+        }
+    }
 }
 
 /// The verdict banner: passed or not, and its lines (e.g. "collision-free: yes").
@@ -499,6 +543,7 @@ mod tests {
             units: HtmlUnits {
                 length: "cm".into(),
                 angle: "deg".into(),
+                decimals: HtmlDecimals::default(),
             },
             verdict: Verdict {
                 passed: true,
@@ -606,6 +651,21 @@ mod tests {
         }
         let back: String = serde_json::from_str(&safe).unwrap_or_default();
         assert_eq!(back, text);
+    }
+
+    #[test]
+    fn the_page_prints_each_unit_at_the_texts_precision() {
+        use crate::scenario::{AngleUnit, LengthUnit, Units};
+        let u = HtmlUnits::of(Units {
+            length: LengthUnit::Mm,
+            angle: AngleUnit::Rad,
+        });
+        assert_eq!((u.length.as_str(), u.angle.as_str()), ("mm", "rad"));
+        // 0.01 mm in mm, 1e-5 rad, 0.1 ms.
+        assert_eq!((u.decimals.length, u.decimals.angle), (2, 5));
+        assert_eq!((u.decimals.time, u.decimals.ratio), (4, 4));
+        let page = render(&report(3));
+        assert!(page.contains("\"decimals\":{\"length\":3,\"angle\":3,\"time\":4,\"ratio\":4}"));
     }
 
     #[test]

@@ -146,10 +146,7 @@ pub fn build(o: &Outcome) -> Result<HtmlReport, String> {
     Ok(HtmlReport {
         title: s.name.clone(),
         subtitle: s.description.clone(),
-        units: HtmlUnits {
-            length: s.units.length.symbol().to_string(),
-            angle: s.units.angle.symbol().to_string(),
-        },
+        units: HtmlUnits::of(s.units),
         verdict,
         tables: summary::paper_tables(o),
         svgs: plot::all(o)

@@ -146,6 +146,170 @@ pub enum LegendAt {
     LowerRight,
     /// Lower left corner.
     LowerLeft,
+    /// The corner whose legend box would cover the least of the drawing (map views, where
+    /// any fixed corner may hide the path): [`legend_corner`].
+    Auto,
+}
+
+/// Approximate width of a legend character (px, font 12).
+const LEGEND_CHAR_PX: f64 = 6.2;
+/// Legend width beside the text: glyph, gaps and margins (px).
+const LEGEND_EXTRA_PX: f64 = 44.0;
+/// Height of one legend entry (px).
+const LEGEND_ENTRY_PX: f64 = 15.0;
+/// Legend height beside the entries: margins (px).
+const LEGEND_PAD_PX: f64 = 16.0;
+/// Points sampled along every drawn segment when judging what a legend box covers.
+const COVER_SAMPLES: usize = 16;
+
+/// The fixed corner of [`LegendAt::Auto`]: of the four, in the order upper right, upper
+/// left, lower right, lower left, the first whose legend box (its size estimated from the
+/// entries) covers the fewest points of the drawing (every series and shape, sampled along
+/// its segments); a fixed `legend` is returned as it is.
+#[must_use]
+pub fn legend_corner(panel: &Panel) -> LegendAt {
+    if panel.legend != LegendAt::Auto {
+        return panel.legend;
+    }
+    let labels: Vec<&str> = panel
+        .series
+        .iter()
+        .map(|s| s.label.as_str())
+        .chain(panel.shapes.iter().filter_map(|sh| match sh {
+            Shape::Marker { label, .. } => Some(label.as_str()),
+            _ => None,
+        }))
+        .filter(|l| !l.is_empty())
+        .collect();
+    let chars = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
+    let (w, h) = plot_area();
+    #[allow(clippy::cast_precision_loss)]
+    let (box_w, box_h) = (
+        ((chars as f64 * LEGEND_CHAR_PX + LEGEND_EXTRA_PX) / w).min(1.0),
+        ((labels.len() as f64 * LEGEND_ENTRY_PX + LEGEND_PAD_PX) / h).min(1.0),
+    );
+    let ((x0, x1), (y0, y1)) = bounds(panel);
+    let points = drawn_points(panel);
+    let covered = |right: bool, upper: bool| {
+        let xs = if right {
+            (x1 - box_w * (x1 - x0), x1)
+        } else {
+            (x0, x0 + box_w * (x1 - x0))
+        };
+        let ys = if upper {
+            (y1 - box_h * (y1 - y0), y1)
+        } else {
+            (y0, y0 + box_h * (y1 - y0))
+        };
+        count_in(&points, xs, ys)
+    };
+    [
+        (LegendAt::UpperRight, covered(true, true)),
+        (LegendAt::UpperLeft, covered(false, true)),
+        (LegendAt::LowerRight, covered(true, false)),
+        (LegendAt::LowerLeft, covered(false, false)),
+    ]
+    .into_iter()
+    .min_by_key(|&(_, n)| n)
+    .map_or(LegendAt::UpperRight, |(corner, _)| corner)
+}
+
+/// Points of everything a panel draws: its series sampled [`COVER_SAMPLES`] times along
+/// every segment (a long straight line has two vertices but covers its whole length), the
+/// shapes' vertices and markers: what a legend or a label placed over them would hide.
+fn drawn_points(panel: &Panel) -> Vec<(f64, f64)> {
+    let mut points: Vec<(f64, f64)> = Vec::new();
+    for series in &panel.series {
+        let pts = budget(&series.points);
+        points.extend(pts.first());
+        for pair in pts.windows(2) {
+            let ((ax, ay), (bx, by)) = (pair[0], pair[1]);
+            for k in 1..=COVER_SAMPLES {
+                #[allow(clippy::cast_precision_loss)]
+                let f = k as f64 / COVER_SAMPLES as f64;
+                points.push((ax + f * (bx - ax), ay + f * (by - ay)));
+            }
+        }
+    }
+    for shape in &panel.shapes {
+        match shape {
+            Shape::Circle(cx, cy, r) => points.extend(circle_points(*cx, *cy, *r)),
+            Shape::Rect(ax, ay, bx, by) => {
+                points.extend([(*ax, *ay), (*bx, *ay), (*bx, *by), (*ax, *by)]);
+            }
+            Shape::Polygon(pts) => points.extend(budget(pts)),
+            Shape::Marker { at, .. } | Shape::Label(at, _) => points.push(*at),
+        }
+    }
+    points
+}
+
+/// How many of `points` lie in the box `xs` × `ys`.
+fn count_in(points: &[(f64, f64)], xs: (f64, f64), ys: (f64, f64)) -> usize {
+    points
+        .iter()
+        .filter(|&&(x, y)| (xs.0..=xs.1).contains(&x) && (ys.0..=ys.1).contains(&y))
+        .count()
+}
+
+/// Most obstacle labels placed beside their obstacles (each placement counts the drawn
+/// points); with more, labels stay at the obstacles' centres.
+const MAX_PLACED_LABELS: usize = 64;
+/// Height of a label of font 12 (px).
+const LABEL_HEIGHT_PX: f64 = 14.0;
+/// Gap between a shape and its label (px).
+const LABEL_GAP_PX: f64 = 3.0;
+
+/// Moves every label `labels[i] = (shape index of a Label, (min x, min y, max x, max y)
+/// of the shape it names)` beside its shape: right, left, above or below it, whichever
+/// covers the fewest drawn points of the panel (ties in that order). Labels are drawn from
+/// their top-left corner.
+fn place_labels(panel: &mut Panel, labels: &[(usize, [f64; 4])]) {
+    let ((x0, x1), (y0, y1)) = bounds(panel);
+    let (w, h) = plot_area();
+    let (ux, uy) = ((x1 - x0) / w, (y1 - y0) / h);
+    let points = drawn_points(panel);
+    for &(i, [bx0, by0, bx1, by1]) in labels {
+        let Some(Shape::Label(_, text)) = panel.shapes.get(i) else {
+            continue;
+        };
+        #[allow(clippy::cast_precision_loss)]
+        let (tw, th) = (
+            text.chars().count() as f64 * LEGEND_CHAR_PX * ux,
+            LABEL_HEIGHT_PX * uy,
+        );
+        let (gx, gy) = (LABEL_GAP_PX * ux, LABEL_GAP_PX * uy);
+        let (cx, cy) = (0.5 * (bx0 + bx1), 0.5 * (by0 + by1));
+        // Top-left corners: right, left, above, below.
+        let candidates = [
+            (bx1 + gx, cy + 0.5 * th),
+            (bx0 - gx - tw, cy + 0.5 * th),
+            (cx - 0.5 * tw, by1 + gy + th),
+            (cx - 0.5 * tw, by0 - gy),
+        ];
+        let best = candidates
+            .iter()
+            .copied()
+            .min_by_key(|&(lx, ly)| count_in(&points, (lx, lx + tw), (ly - th, ly)));
+        if let (Some(at), Some(Shape::Label(pos, _))) = (best, panel.shapes.get_mut(i)) {
+            *pos = at;
+        }
+    }
+}
+
+/// The extent `(min x, min y, max x, max y)` of a filled shape; `None` for markers and
+/// labels.
+fn shape_extent(shape: &Shape) -> Option<[f64; 4]> {
+    match shape {
+        Shape::Circle(x, y, r) => Some([x - r, y - r, x + r, y + r]),
+        Shape::Rect(ax, ay, bx, by) => Some([ax.min(*bx), ay.min(*by), ax.max(*bx), ay.max(*by)]),
+        Shape::Polygon(pts) => pts.iter().fold(None, |acc, &(x, y)| {
+            Some(acc.map_or([x, y, x, y], |[a, b, c, d]: [f64; 4]| {
+                [a.min(x), b.min(y), c.max(x), d.max(y)]
+            }))
+        }),
+        Shape::Marker { .. } | Shape::Label(..) => None,
+    }
 }
 
 /// One panel: title, axis labels, series, shapes; `equal` keeps x and y to one scale.
@@ -582,8 +746,8 @@ fn draw_panel(panel: &Panel, area: &Area<'_>) -> Result<(), DrawingAreaErrorKind
             _ => {}
         }
     }
-    let position = match panel.legend {
-        LegendAt::UpperRight => SeriesLabelPosition::UpperRight,
+    let position = match legend_corner(panel) {
+        LegendAt::UpperRight | LegendAt::Auto => SeriesLabelPosition::UpperRight,
         LegendAt::UpperLeft => SeriesLabelPosition::UpperLeft,
         LegendAt::LowerRight => SeriesLabelPosition::LowerRight,
         LegendAt::LowerLeft => SeriesLabelPosition::LowerLeft,
@@ -877,26 +1041,30 @@ fn path_plot(o: &Outcome, times: &[Instant]) -> Result<String, PlotError> {
         x_label: format!("x ({lu})"),
         y_label: format!("y ({lu})"),
         equal: true,
-        legend: LegendAt::UpperRight,
+        legend: LegendAt::Auto,
         ..Panel::default()
     };
+    // Obstacle labels, placed beside their obstacles once everything else is in.
+    let mut top_labels = Vec::new();
     for (i, ob) in s.obstacles.iter().enumerate() {
         let Some(shape) = top_shape(ob, k) else {
             continue;
         };
-        top.shapes.push(shape);
         let c = obstacle_center(ob) * k;
+        let extent = shape_extent(&shape).unwrap_or([c.x, c.y, c.x, c.y]);
+        top.shapes.push(shape);
+        top_labels.push((top.shapes.len(), extent));
         top.shapes
             .push(Shape::Label((c.x, c.y), format!("obstacles[{i}]")));
     }
     for (label, t, color) in &arms {
         let q = o.trajectory.sample_at(*t).position;
         let pts = arm_at(o, &q)?;
+        // The arms set the view too: their base is in sight, not cut off at an edge.
         top.series.push(
             Series::line(label.clone(), pts.iter().map(|p| (p.x, p.y)).collect())
                 .colored(*color)
-                .styled(Stroke::Solid, 3)
-                .unbounded(),
+                .styled(Stroke::Solid, 3),
         );
     }
     top.series.push(
@@ -929,7 +1097,7 @@ fn path_plot(o: &Outcome, times: &[Instant]) -> Result<String, PlotError> {
         x_label: format!("horizontal distance along the path ({lu})"),
         y_label: format!("z ({lu})"),
         equal: true,
-        legend: LegendAt::UpperRight,
+        legend: LegendAt::Auto,
         ..Panel::default()
     };
     let mut not_cut = Vec::new();
@@ -1022,6 +1190,9 @@ fn path_plot(o: &Outcome, times: &[Instant]) -> Result<String, PlotError> {
             color,
             label,
         });
+    }
+    if top_labels.len() <= MAX_PLACED_LABELS {
+        place_labels(&mut top, &top_labels);
     }
     render(&[top, section])
 }
@@ -1368,6 +1539,69 @@ mod tests {
             PANEL_WIDTH * SUBPIXEL,
             2 * PANEL_HEIGHT * SUBPIXEL
         )));
+    }
+
+    /// A map panel whose drawing fills its upper right quarter (a dense diagonal there).
+    fn crowded_upper_right() -> Panel {
+        let line: Vec<(f64, f64)> = (0..=50)
+            .map(|i| {
+                let f = f64::from(i) / 50.0;
+                (5.0 + 5.0 * f, 10.0 - 5.0 * f)
+            })
+            .collect();
+        Panel {
+            series: vec![
+                Series::line("a path with a long legend label", line),
+                Series::line("frame", vec![(0.0, 0.0), (10.0, 0.0)]),
+            ],
+            shapes: vec![Shape::Circle(9.0, 9.0, 0.5)],
+            legend: LegendAt::Auto,
+            ..Panel::default()
+        }
+    }
+
+    #[test]
+    fn an_automatic_legend_avoids_the_drawing_and_a_fixed_one_stays() {
+        let panel = crowded_upper_right();
+        let corner = legend_corner(&panel);
+        // The diagonal runs from (5, 10) to (10, 5): it crosses the upper right corner, the
+        // upper left one (x < 5 at the top) is empty.
+        assert_eq!(corner, LegendAt::UpperLeft);
+        let fixed = Panel {
+            legend: LegendAt::LowerLeft,
+            ..panel.clone()
+        };
+        assert_eq!(legend_corner(&fixed), LegendAt::LowerLeft);
+        let svg = render(&[panel]).expect("svg");
+        assert!(svg.contains("a path with a long legend label"));
+    }
+
+    #[test]
+    fn a_label_moves_beside_its_shape_off_the_lines() {
+        // A horizontal line through the circle's centre and one just above it: the label goes
+        // below (right, left and above are crossed).
+        let mut panel = Panel {
+            series: vec![
+                Series::line("", vec![(0.0, 5.0), (10.0, 5.0)]),
+                Series::line("", vec![(0.0, 5.34), (10.0, 5.34)]),
+            ],
+            shapes: vec![
+                Shape::Circle(5.0, 5.0, 0.3),
+                Shape::Label((5.0, 5.0), "obstacles[0]".into()),
+            ],
+            ..Panel::default()
+        };
+        let extent = shape_extent(&panel.shapes[0]).expect("circle");
+        for (got, want) in extent.iter().zip([4.7, 4.7, 5.3, 5.3]) {
+            assert!((got - want).abs() < 1e-12, "{extent:?}");
+        }
+        place_labels(&mut panel, &[(1, extent)]);
+        let Shape::Label((x, y), _) = panel.shapes[1] else {
+            panic!("label kept");
+        };
+        // Top-left corner below the circle, centred on it.
+        assert!(y < 4.7, "label top {y} not below the circle");
+        assert!(x < 5.0 && x > 3.0, "label left {x}");
     }
 
     #[test]

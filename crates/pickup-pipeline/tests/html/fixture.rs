@@ -58,6 +58,7 @@ pub(crate) fn arm_report(n: usize, scale: f64) -> HtmlReport {
         units: HtmlUnits {
             length: "cm".into(),
             angle: "deg".into(),
+            decimals: pickup_pipeline::html::HtmlDecimals::default(),
         },
         verdict: Verdict {
             passed: true,
