@@ -675,18 +675,19 @@ fn compare(file: &Path, json: bool) -> Result<(), Failure> {
         let run = run::run_planner(&s, method).map_err(|e| Failure::input(e.to_string()))?;
         rows.push(run);
     }
-    let k = 1.0 / s.units.length.metres();
     if json {
+        // Display values rounded as the text prints them (as report.json's).
+        let f = Format::new(s.units);
         let planners: Vec<_> = rows
             .iter()
             .map(|r| {
                 json!({
                     "method": r.method.name(),
                     "status": r.plan.status.label(),
-                    "path": r.plan.path.iter().map(|p| (*p * k).to_array()).collect::<Vec<_>>(),
-                    "length": r.plan.stats.length * k,
-                    "min_clearance": r.min_clearance * k,
-                    "planning_time_s": r.plan.stats.planning_time_s,
+                    "path": r.plan.path.iter().map(|&p| f.point_number(p)).collect::<Vec<_>>(),
+                    "length": f.length_number(r.plan.stats.length),
+                    "min_clearance": f.length_number(r.min_clearance),
+                    "planning_time_s": display::time_number(r.plan.stats.planning_time_s),
                 })
             })
             .collect();

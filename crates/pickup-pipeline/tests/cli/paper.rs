@@ -384,7 +384,8 @@ fn compare_2d_reproduces_table_2_and_rechecks_every_path() {
             p["method"]
         );
         let straight = (59.0f64).hypot(42.0);
-        assert!(f(&p["length"]) >= straight - 1e-9);
+        // The length is printed to 0.001 cm.
+        assert!(f(&p["length"]) >= straight - HALF_CM);
         assert!(f(&p["planning_time_s"]) >= 0.0);
     }
     let apf: Vec<Vec<f64>> = planners[0]["path"]
