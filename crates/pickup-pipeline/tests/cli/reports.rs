@@ -97,7 +97,7 @@ fn digit_run(text: &str) -> Option<String> {
 /// digits; the reports keep 9 or fewer).
 const NOISE_DIGITS: usize = 15;
 
-fn assert_clean(what: &str, text: &str) {
+pub(crate) fn assert_clean(what: &str, text: &str) {
     assert!(
         digit_run(text).is_none(),
         "{what}: a run of {NOISE_DIGITS}+ digits {:?}",

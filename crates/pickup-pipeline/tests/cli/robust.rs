@@ -203,6 +203,8 @@ fn a_planner_failure_is_reported_as_data() {
     let gap_tol = 3f64.sqrt() * HALF_CM + HALF_CM;
     assert!((f(&fail["value"]) - gap).abs() <= gap_tol, "{fail}");
     assert!(r.stderr.contains("did not reach"), "{}", r.stderr);
+    crate::reports::assert_clean("planner failure stderr", &r.stderr);
+    crate::reports::assert_clean("planner failure report", &r.stdout);
     // The plots that make sense: the path, nothing of a trajectory.
     assert_eq!(names(&out), ["path.svg", "report.json"]);
 }
@@ -238,6 +240,9 @@ fn an_ik_failure_names_the_path_point() {
         "{}",
         r.stderr
     );
+    // The failure speaks the file's units without float noise, in the message and the data.
+    crate::reports::assert_clean("ik failure stderr", &r.stderr);
+    crate::reports::assert_clean("ik failure report", &r.stdout);
     assert_eq!(names(&out), ["path.svg", "report.json"]);
 }
 
