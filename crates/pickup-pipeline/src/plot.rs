@@ -252,9 +252,14 @@ fn count_in(points: &[(f64, f64)], xs: (f64, f64), ys: (f64, f64)) -> usize {
         .count()
 }
 
-/// Most obstacle labels placed beside their obstacles (each placement counts the drawn
-/// points); with more, labels stay at the obstacles' centres.
+/// Most obstacles labelled in the top view of `path.svg`. With more obstacles than this, the
+/// view fits the path and the arm instead of every obstacle, only the obstacles in view are
+/// drawn and the ones nearest the tool path labelled (each label placement counts the drawn
+/// points, and a label per obstacle would not fit).
 const MAX_PLACED_LABELS: usize = 64;
+/// Most obstacles named in the section's "not cut" title (a longer title is cut off at the
+/// canvas edge); beyond it they are counted.
+const MAX_NAMED_IN_TITLE: usize = 1;
 /// Height of a label of font 12 (px).
 const LABEL_HEIGHT_PX: f64 = 14.0;
 /// Gap between a shape and its label (px).
@@ -332,6 +337,9 @@ pub struct Panel {
     /// Room for the legend: this fraction of the x range is added on the right (time plots
     /// keep their legend right of the curves' end).
     pub legend_room: f64,
+    /// Fixed axis ranges `((x0, x1), (y0, y1))`; `None` fits the content. What lies outside
+    /// is clipped.
+    pub window: Option<((f64, f64), (f64, f64))>,
 }
 
 /// The data palette (Tableau 10); joint `j` takes `PALETTE[j % 8]` everywhere.
@@ -426,6 +434,9 @@ fn widen((lo, hi): (f64, f64)) -> (f64, f64) {
 
 /// Axis ranges of a panel, in closed form from its plottable values.
 fn bounds(panel: &Panel) -> ((f64, f64), (f64, f64)) {
+    if let Some(window) = panel.window {
+        return window;
+    }
     let mut xs = (f64::INFINITY, f64::NEG_INFINITY);
     let mut ys = (f64::INFINITY, f64::NEG_INFINITY);
     let mut add = |x: f64, y: f64| {
@@ -1044,19 +1055,18 @@ fn path_plot(o: &Outcome, times: &[Instant]) -> Result<String, PlotError> {
         legend: LegendAt::Auto,
         ..Panel::default()
     };
-    // Obstacle labels, placed beside their obstacles once everything else is in.
-    let mut top_labels = Vec::new();
-    for (i, ob) in s.obstacles.iter().enumerate() {
-        let Some(shape) = top_shape(ob, k) else {
-            continue;
-        };
-        let c = obstacle_center(ob) * k;
-        let extent = shape_extent(&shape).unwrap_or([c.x, c.y, c.x, c.y]);
-        top.shapes.push(shape);
-        top_labels.push((top.shapes.len(), extent));
-        top.shapes
-            .push(Shape::Label((c.x, c.y), format!("obstacles[{i}]")));
-    }
+    // Obstacles (index, shape, centre, extent), added once everything else is in.
+    let mut top_obstacles: Vec<(usize, Shape, DVec3, [f64; 4])> = s
+        .obstacles
+        .iter()
+        .enumerate()
+        .filter_map(|(i, ob)| {
+            let shape = top_shape(ob, k)?;
+            let c = obstacle_center(ob) * k;
+            let extent = shape_extent(&shape).unwrap_or([c.x, c.y, c.x, c.y]);
+            Some((i, shape, c, extent))
+        })
+        .collect();
     for (label, t, color) in &arms {
         let q = o.trajectory.sample_at(*t).position;
         let pts = arm_at(o, &q)?;
@@ -1136,7 +1146,9 @@ fn path_plot(o: &Outcome, times: &[Instant]) -> Result<String, PlotError> {
             not_cut.push(format!("obstacles[{i}]"));
         }
     }
-    if !not_cut.is_empty() {
+    if not_cut.len() > MAX_NAMED_IN_TITLE {
+        section.title = format!("{}; {} obstacles not cut", section.title, not_cut.len());
+    } else if !not_cut.is_empty() {
         section.title = format!("{}; not cut: {}", section.title, not_cut.join(", "));
     }
     section.series.push(
@@ -1191,9 +1203,38 @@ fn path_plot(o: &Outcome, times: &[Instant]) -> Result<String, PlotError> {
             label,
         });
     }
-    if top_labels.len() <= MAX_PLACED_LABELS {
-        place_labels(&mut top, &top_labels);
+    let all = top_obstacles.len();
+    if all > MAX_PLACED_LABELS {
+        // Many obstacles: the view fits the path, the arms and the marks; the obstacles in
+        // it are drawn, the ones nearest the tool path labelled, the others left out.
+        let window = bounds(&top);
+        top.window = Some(window);
+        let ((x0, x1), (y0, y1)) = window;
+        top_obstacles.retain(|(.., e)| e[2] >= x0 && e[0] <= x1 && e[3] >= y0 && e[1] <= y1);
+        let probe = budget(&tool.iter().map(|p| (p.x, p.y)).collect::<Vec<_>>());
+        let gap = |c: DVec3| {
+            probe
+                .iter()
+                .map(|&(x, y)| (x - c.x).hypot(y - c.y))
+                .fold(f64::INFINITY, f64::min)
+        };
+        top_obstacles.sort_by(|a, b| gap(a.2).total_cmp(&gap(b.2)));
+        top.title = format!(
+            "{}; {} of {all} obstacles in view",
+            top.title,
+            top_obstacles.len()
+        );
     }
+    let mut top_labels = Vec::new();
+    for (n, (i, shape, c, extent)) in top_obstacles.into_iter().enumerate() {
+        top.shapes.push(shape);
+        if n < MAX_PLACED_LABELS {
+            top_labels.push((top.shapes.len(), extent));
+            top.shapes
+                .push(Shape::Label((c.x, c.y), format!("obstacles[{i}]")));
+        }
+    }
+    place_labels(&mut top, &top_labels);
     render(&[top, section])
 }
 

@@ -598,3 +598,33 @@ fn a_smooth_motion_reports_its_knots_the_lower_bound_and_the_ratio() {
         "bound"
     );
 }
+
+#[test]
+fn many_obstacles_keep_path_svg_within_its_budget_and_say_how_many_are_in_view() {
+    // Experiment 2 plus 200 spheres on a circle 150 cm from the base, far from the path:
+    // the plan is experiment 2's, the plot must not draw and label all 201 obstacles.
+    let text = experiment_2();
+    let at = text.find("[planner]").expect("planner");
+    let mut far = String::new();
+    for i in 0..200 {
+        let a = f64::from(i) * std::f64::consts::TAU / 200.0;
+        far.push_str(&format!(
+            "[[obstacles]]\nshape = \"sphere\"\ncenter = [{:.3}, {:.3}, 20]\nradius = 1\n",
+            150.0 * a.cos(),
+            150.0 * a.sin()
+        ));
+    }
+    let file = scenario_file(
+        "many-obstacles",
+        &format!("{}{far}{}", &text[..at], &text[at..]),
+    );
+    let out = plan_out("many-obstacles-out", &file, &["--timing", "exact"]);
+    let svg = std::fs::read_to_string(out.join("path.svg")).expect("path.svg");
+    assert!(svg.len() < 100_000, "path.svg: {} bytes", svg.len());
+    assert!(
+        svg.contains("1 of 201 obstacles in view"),
+        "title lacks the count"
+    );
+    assert!(svg.contains("obstacles[0]") && !svg.contains("obstacles[1]<"));
+    assert!(svg.contains("201 obstacles not cut"));
+}
