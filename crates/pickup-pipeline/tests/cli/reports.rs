@@ -628,3 +628,16 @@ fn many_obstacles_keep_path_svg_within_its_budget_and_say_how_many_are_in_view()
     assert!(svg.contains("obstacles[0]") && !svg.contains("obstacles[1]<"));
     assert!(svg.contains("201 obstacles not cut"));
 }
+
+#[test]
+fn report_html_of_an_mm_file_prints_at_the_mm_precision() {
+    let file = scenario_file("html-mm", &experiment_2_in_mm());
+    let out = plan_out("html-mm-out", &file, &["--timing", "exact"]);
+    let page = std::fs::read_to_string(out.join("report.html")).expect("report.html");
+    // The page's read-out takes its decimals from the report: 0.01 mm is 2 decimals in mm.
+    assert!(
+        page.contains("\"decimals\":{\"length\":2,\"angle\":3,\"time\":4,\"ratio\":4}"),
+        "report.html lacks the mm decimals"
+    );
+    assert!(page.contains("Path points (mm)") && page.contains("450.00"));
+}
