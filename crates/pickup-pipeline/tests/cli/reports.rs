@@ -76,7 +76,33 @@ fn non_numbers(text: &str) -> Vec<String> {
         .collect()
 }
 
-fn assert_clean(what: &str, text: &str) {
+/// Float noise of any kind: a run of [`NOISE_DIGITS`] or more digits (with or without a
+/// decimal point inside it, as `0.30000000000000004` or `58999999999999996`).
+fn digit_run(text: &str) -> Option<String> {
+    let mut run = String::new();
+    for c in text.chars().chain(std::iter::once(' ')) {
+        if c.is_ascii_digit() || (c == '.' && !run.is_empty()) {
+            run.push(c);
+        } else {
+            if run.chars().filter(char::is_ascii_digit).count() >= NOISE_DIGITS {
+                return Some(run);
+            }
+            run.clear();
+        }
+    }
+    None
+}
+
+/// Digits in a row that only float noise produces (an f64 prints at most 17 significant
+/// digits; the reports keep 9 or fewer).
+const NOISE_DIGITS: usize = 15;
+
+pub(crate) fn assert_clean(what: &str, text: &str) {
+    assert!(
+        digit_run(text).is_none(),
+        "{what}: a run of {NOISE_DIGITS}+ digits {:?}",
+        digit_run(text)
+    );
     assert!(
         long_decimals(text).is_none(),
         "{what}: float noise {:?}\n{text}",
@@ -94,6 +120,34 @@ fn table_after<'a>(text: &'a str, caption: &str) -> Vec<Vec<&'a str>> {
         .take_while(|l| !l.trim().is_empty())
         .map(|l| l.split_whitespace().collect())
         .collect()
+}
+
+#[test]
+fn the_noise_checks_catch_float_noise_and_pass_printed_values() {
+    for noisy in [
+        "x 0.30000000000000004",
+        "[58.99999999999999, 0]",
+        "1e-17 58999999999999996",
+    ] {
+        assert!(
+            digit_run(noisy).is_some() || long_decimals(noisy).is_some(),
+            "{noisy}"
+        );
+    }
+    assert!(digit_run("[58.99999999999999, 0]").is_some());
+    assert_eq!(non_numbers("min clearance inf cm"), ["inf"]);
+    assert_eq!(non_numbers("x = NaN, -0.000"), ["NaN", "-0.000"]);
+    for clean in [
+        "59.000 cm, 2.458 deg, 5.1011 s",
+        "samples 8632 at 1000 Hz",
+        "infeasible",
+    ] {
+        assert!(
+            digit_run(clean).is_none() && long_decimals(clean).is_none(),
+            "{clean}"
+        );
+        assert!(non_numbers(clean).is_empty(), "{clean}");
+    }
 }
 
 #[test]
@@ -123,6 +177,22 @@ fn cm_and_mm_files_print_tables_and_messages_in_their_units_without_float_noise(
         // Angles to 0.001 deg.
         let angles = table_after(&run.stdout, "Joint angles");
         assert_eq!(angles[1][1].split('.').nth(1).map(str::len), Some(3));
+    }
+    // report.json in each file's units, without float noise either.
+    for (file, unit) in [(EXP2, "cm"), (mm_file.as_str(), "mm")] {
+        let r = pickup(&["plan", file, "--json"]);
+        assert_eq!(r.code, 0, "{}", r.stderr);
+        assert_clean(&format!("{unit} report.json"), &r.stdout);
+        let j = r.json();
+        assert_eq!(j["units"]["length"], unit);
+        assert_eq!(j["units"]["angle"], "deg");
+        let start = vec_f(&j["path"][0]);
+        let k = if unit == "mm" { 10.0 } else { 1.0 };
+        assert_eq!(
+            start,
+            [59.0 * k, 0.0, 15.0 * k],
+            "{unit}: the file's start, exactly"
+        );
     }
     // The same path: the mm table is the cm table times 10, to the printed 0.01 mm.
     let (a, b) = (
@@ -242,6 +312,20 @@ fn no_obstacle_prints_no_inf() {
     assert_clean("tables", &r.stdout);
     let md = std::fs::read_to_string(out.join("report.md")).expect("md");
     assert_clean("report.md", &md);
+    // report.json: no clearance to speak of is `null`, never a number or `inf`.
+    let json = std::fs::read_to_string(out.join("report.json")).expect("json");
+    assert_clean("report.json", &json);
+    let j: serde_json::Value = serde_json::from_str(&json).expect("JSON");
+    assert!(
+        j["verification"]["min_clearance"].is_null(),
+        "{}",
+        j["verification"]
+    );
+    assert!(j["planner"]["min_clearance"].is_null(), "{}", j["planner"]);
+    for svg in ["path.svg", "joints.svg", "limits.svg", "tool.svg"] {
+        let text = std::fs::read_to_string(out.join(svg)).expect(svg);
+        assert!(!text.contains("inf<") && !text.contains("NaN"), "{svg}");
+    }
 }
 
 #[test]
@@ -278,6 +362,40 @@ fn svg_plots_of_experiment_2_stay_within_100_kb_without_negative_zero_ticks() {
 }
 
 #[test]
+fn svg_plots_of_smooth_jerk_limited_motions_and_experiment_3_stay_within_100_kb() {
+    let jerk = experiment_2()
+        .replace("motion = \"rest-to-rest\"", "motion = \"smooth\"")
+        .replace(
+            "max_acceleration = [50, 50, 50, 75, 75]",
+            "max_acceleration = [50, 50, 50, 75, 75]\nmax_jerk = [250, 250, 250, 375, 375]",
+        );
+    assert!(jerk.contains("max_jerk"), "the file's limits line moved");
+    let file = scenario_file("svg-jerk", &jerk);
+    for (name, file) in [
+        ("svg-jerk-out", file.as_str()),
+        ("svg-exp3-out", "scenarios/paper/local-minimum.toml"),
+    ] {
+        let out = plan_out(name, file, &[]);
+        for svg in ["path.svg", "joints.svg", "limits.svg", "tool.svg"] {
+            let text = std::fs::read_to_string(out.join(svg)).expect(svg);
+            assert!(text.len() < 100_000, "{name} {svg}: {} bytes", text.len());
+            assert!(
+                !text.contains("NaN") && !text.contains("inf<"),
+                "{name} {svg}"
+            );
+        }
+        let limits = std::fs::read_to_string(out.join("limits.svg")).expect("limits");
+        // Jerk is drawn: as a ratio to its limit where one is set, in deg/s³ otherwise.
+        let want = if name == "svg-jerk-out" {
+            "jerk / jmax"
+        } else {
+            "jerk (deg/s³)"
+        };
+        assert!(limits.contains(want), "{name}: limits.svg lacks {want}");
+    }
+}
+
+#[test]
 fn exact_timing_writes_no_ga_plot() {
     let out = plan_out("exact-no-ga", EXP2, &["--timing", "exact"]);
     assert!(!out.join("ga.svg").exists());
@@ -291,10 +409,27 @@ fn plan_out_writes_a_report_html_that_loads_nothing_from_the_network() {
     let page = std::fs::read_to_string(out.join("report.html")).expect("report.html");
     assert!(page.starts_with("<!DOCTYPE html>") || page.starts_with("<!doctype html>"));
     for bad in [
-        "http://", "https://", "//cdn", "<link", "src=", "@import", "url(",
+        "http://",
+        "https://",
+        "//cdn",
+        "<link",
+        "src=",
+        "@import",
+        "url(",
+        "fetch(",
+        "XMLHttpRequest",
+        "WebSocket",
+        "EventSource",
+        "sendBeacon",
+        "import(",
+        "<iframe",
+        "<object",
+        "<embed",
     ] {
         assert!(!page.contains(bad), "report.html contains {bad}");
     }
+    // One file: every script and style inline, nothing beside it that it needs.
+    assert!(page.contains("<script>") || page.contains("<script type=\"module\">"));
     // The tables, the plots and the scene are in the page.
     for want in [
         "Path points (cm)",
@@ -368,4 +503,141 @@ fn an_infeasible_baseline_is_named_and_not_claimed_as_a_saving() {
     assert!(r.stdout.contains("before infeasible"));
     assert!(r.stdout.contains("above the exact rest-to-rest optimum"));
     assert_clean("slow arm", &r.stdout);
+}
+
+#[test]
+fn a_smooth_motion_reports_its_knots_the_lower_bound_and_the_ratio() {
+    let file = scenario_file(
+        "smooth-outputs",
+        &experiment_2().replace("motion = \"rest-to-rest\"", "motion = \"smooth\""),
+    );
+    let out = temp_dir("smooth-outputs-out").join("r");
+    let r = pickup(&["plan", &file, "--out", out.to_str().expect("utf-8")]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).expect("json"))
+            .expect("JSON");
+    assert_eq!(j["motion"], "smooth");
+    let spline = &j["spline"];
+    let (times, durations) = (vec_f(&spline["knot_times"]), vec_f(&spline["durations"]));
+    let knots = spline["knots"].as_array().expect("knots");
+    assert_eq!(times.len(), durations.len() + 1);
+    assert_eq!(knots.len(), times.len());
+    // Knot times are the running sums of the durations, ending at the total (every value
+    // rounded to 0.1 ms: one rounding per term).
+    let mut t = 0.0;
+    for (i, d) in durations.iter().enumerate() {
+        assert!(*d > 0.0);
+        assert_close!(times[i], t, (i as f64 + 1.0) * HALF_S, "knot {i}");
+        t += d;
+    }
+    let total = f(&j["total_time"]);
+    assert_close!(*times.last().expect("end"), total, HALF_S, "last knot");
+    // smooth passes through every path point: the knots are the joint table.
+    for (k, q) in knots.iter().zip(j["joints"].as_array().expect("joints")) {
+        for (a, b) in vec_f(k).iter().zip(vec_f(q)) {
+            assert_close!(*a, b, 2.0 * HALF_DEG, "knot angle");
+        }
+    }
+    // The lower bound, recomputed: joint by joint 2 sqrt(d / a) (triangle) or
+    // d / v + v / a (trapezoid) over the whole move, the slowest joint.
+    let (first, last) = (vec_f(&j["joints"][0]), vec_f(&knots[knots.len() - 1]));
+    let (mut bound, mut slowest) = (0.0f64, 0);
+    for k in 0..5 {
+        let (v, a) = (
+            paper::TABLE1_MAX_VELOCITY_DEG[k],
+            paper::TABLE1_MAX_ACCELERATION_DEG[k],
+        );
+        let d = (last[k] - first[k]).abs();
+        let t = if d <= v * v / a {
+            2.0 * (d / a).sqrt()
+        } else {
+            d / v + v / a
+        };
+        if t > bound {
+            (bound, slowest) = (t, k + 1);
+        }
+    }
+    // Issue 9: joint 3's 61.9 deg at 50 deg/s^2, 2.2255 s.
+    assert_eq!(slowest, 3);
+    assert_close!(bound, 2.2255, 1e-3, "experiment 2's physical limit");
+    // 2 sqrt(d / a) moves by d' / sqrt(d a) per unit of d: 2 HALF_DEG on d, 1e-3 s at most.
+    assert_close!(f(&j["lower_bound_time"]), bound, 1e-3, "lower bound");
+    assert_eq!(j["lower_bound_joint"], 3);
+    assert_close!(
+        f(&j["lower_bound_ratio"]),
+        total / f(&j["lower_bound_time"]),
+        1e-4,
+        "ratio"
+    );
+    assert!(f(&j["lower_bound_ratio"]) >= 1.0);
+    // The console names the motion and prints the bound and the ratio, as the JSON says.
+    assert!(
+        r.stdout.contains(&format!(
+            "motion smooth: total {total:.4} s; lower bound {:.4} s (joint 3's",
+            f(&j["lower_bound_time"])
+        )),
+        "{}",
+        r.stdout
+    );
+    assert!(
+        r.stdout
+            .contains(&format!("total / bound {:.4}", f(&j["lower_bound_ratio"])))
+    );
+    // The CSV carries the jerk in its own columns, with units.
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).expect("csv");
+    let header = csv.lines().next().expect("header");
+    assert!(header.contains(",a5_deg_s2,j1_deg_s3,") && header.contains(",j5_deg_s3,x_cm"));
+    // A rest-to-rest file has no spline block, but the bound all the same.
+    let rest = pickup(&["plan", EXP2, "--json"]).json();
+    assert!(rest.get("spline").is_none());
+    assert_close!(
+        f(&rest["lower_bound_time"]),
+        f(&j["lower_bound_time"]),
+        0.0,
+        "bound"
+    );
+}
+
+#[test]
+fn many_obstacles_keep_path_svg_within_its_budget_and_say_how_many_are_in_view() {
+    // Experiment 2 plus 200 spheres on a circle 150 cm from the base, far from the path:
+    // the plan is experiment 2's, the plot must not draw and label all 201 obstacles.
+    let text = experiment_2();
+    let at = text.find("[planner]").expect("planner");
+    let mut far = String::new();
+    for i in 0..200 {
+        let a = f64::from(i) * std::f64::consts::TAU / 200.0;
+        far.push_str(&format!(
+            "[[obstacles]]\nshape = \"sphere\"\ncenter = [{:.3}, {:.3}, 20]\nradius = 1\n",
+            150.0 * a.cos(),
+            150.0 * a.sin()
+        ));
+    }
+    let file = scenario_file(
+        "many-obstacles",
+        &format!("{}{far}{}", &text[..at], &text[at..]),
+    );
+    let out = plan_out("many-obstacles-out", &file, &["--timing", "exact"]);
+    let svg = std::fs::read_to_string(out.join("path.svg")).expect("path.svg");
+    assert!(svg.len() < 100_000, "path.svg: {} bytes", svg.len());
+    assert!(
+        svg.contains("1 of 201 obstacles in view"),
+        "title lacks the count"
+    );
+    assert!(svg.contains("obstacles[0]") && !svg.contains("obstacles[1]<"));
+    assert!(svg.contains("201 obstacles not cut"));
+}
+
+#[test]
+fn report_html_of_an_mm_file_prints_at_the_mm_precision() {
+    let file = scenario_file("html-mm", &experiment_2_in_mm());
+    let out = plan_out("html-mm-out", &file, &["--timing", "exact"]);
+    let page = std::fs::read_to_string(out.join("report.html")).expect("report.html");
+    // The page's read-out takes its decimals from the report: 0.01 mm is 2 decimals in mm.
+    assert!(
+        page.contains("\"decimals\":{\"length\":2,\"angle\":3,\"time\":4,\"ratio\":4}"),
+        "report.html lacks the mm decimals"
+    );
+    assert!(page.contains("Path points (mm)") && page.contains("450.00"));
 }
