@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 
 pub mod arm;
+pub mod clearance_oracle;
 pub mod display;
 pub mod html;
 pub mod html_report;

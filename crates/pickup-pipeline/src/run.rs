@@ -11,6 +11,7 @@ use quintic::Trajectory;
 
 use crate::Diagnostic;
 use crate::arm::{ArmError, ArmModel, Contact, Ground, ToolSpaceArm, piece_name};
+use crate::clearance_oracle::{ArmClearance, tool_couplings};
 use crate::robot::Robot;
 use crate::scenario::{
     BranchChoice, Motion, Obstacle, PlannerMethod, PlannerSpec, Scenario, ScenarioError,
@@ -504,9 +505,30 @@ fn execute(
     path.dedup_by(|a, b| (*a - *b).length() < PATH_POINT_MERGE);
     let (mut path, mut joints) = densify(scenario, &planner_run, robot, branch, path, tolerance)?;
     let rate = scenario.output.sample_rate;
+    let mut timing_spec = scenario.timing.clone();
+    let mut fallback = None;
+    if timing_spec.motion == Motion::Optimal {
+        match optimal_attempt(scenario, robot, spec, model, &joints) {
+            Ok((timing, trajectory, knots)) => {
+                return finish_attempt(
+                    scenario,
+                    robot,
+                    model,
+                    planner_run,
+                    knots,
+                    timing,
+                    trajectory,
+                );
+            }
+            Err(reason) => {
+                fallback = Some(reason);
+                timing_spec.motion = Motion::Smooth;
+            }
+        }
+    }
     let mut rounds = 0;
-    let (timing, trajectory) = loop {
-        let timing = time_path(&scenario.timing, &joints, &spec.limits)?;
+    let (mut timing, trajectory) = loop {
+        let timing = time_path(&timing_spec, &joints, &spec.limits)?;
         let trajectory = Trajectory::new(
             &joints,
             &timing.durations(),
@@ -515,7 +537,7 @@ fn execute(
         )?;
         let samples = trajectory.total_duration() * rate;
         if !strict
-            || scenario.timing.motion == Motion::RestToRest
+            || timing_spec.motion == Motion::RestToRest
             || rounds >= MAX_INSERTION_ROUNDS
             || samples.is_nan()
             || samples > MAX_SAMPLES as f64
@@ -540,6 +562,7 @@ fn execute(
             .path_ik_on(&path, scenario.task.tool, branch)
             .map_err(|e| unreachable(e, &planner_run, &path))?;
     };
+    timing.fallback = fallback;
     let verification = verify(robot, &trajectory, model, rate).map_err(|e| match e {
         // Too many samples is the sample rate's fault: name its key and line.
         VerifyError::TooManySamples { .. } => PipelineError::Invalid(ScenarioError {
@@ -554,6 +577,84 @@ fn execute(
         planner: planner_run,
         path,
         joints,
+        timing,
+        trajectory,
+        verification,
+        deviation,
+    })
+}
+
+/// `optimal` motion on the path's joints ([`crate::timing::optimal_path`]): the whole arm
+/// as the constraint, the tool orientation as couplings, and the pipeline's verification of
+/// the sampled trajectory as the certificate of every accepted step. With
+/// `planner.path_tolerance` set in the file, the tool must also stay within it of the path.
+/// `Err` says why the optimiser cannot apply (the caller falls back to `smooth`).
+fn optimal_attempt(
+    scenario: &Scenario,
+    robot: &Robot,
+    spec: &crate::scenario::RobotSpec,
+    model: &ArmModel<'_>,
+    joints: &[Vec<f64>],
+) -> Result<(PathTiming, Trajectory, Vec<Vec<f64>>), String> {
+    let rate = scenario.output.sample_rate;
+    let couplings = tool_couplings(robot, scenario.task.tool, &joints[0])
+        .map_err(|e| format!("`optimal` does not apply: {e}; timed as `smooth`"))?;
+    let band = scenario
+        .planner
+        .path_tolerance
+        .map(|tolerance| -> Result<_, String> {
+            let path = joints
+                .iter()
+                .map(|q| robot.tool_position(q))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| format!("`optimal` does not apply: kinematics: {e}"))?;
+            Ok((path, tolerance))
+        })
+        .transpose()?;
+    let constraint = ArmClearance::new(model).with_path_band(band);
+    let mut certify = |s: &quintic::Spline| {
+        verify(robot, s.trajectory(), model, rate)
+            .is_ok_and(|v| v.within_limits() && v.collision_free())
+    };
+    let (timing, spline) = crate::timing::optimal_path(
+        &scenario.timing,
+        joints,
+        &spec.limits,
+        &constraint,
+        &couplings,
+        &mut certify,
+    )
+    .map_err(|e| format!("`optimal` found no certified motion ({e}); timed as `smooth`"))?;
+    Ok((
+        timing,
+        spline.trajectory().clone(),
+        spline.waypoints().to_vec(),
+    ))
+}
+
+/// The [`Attempt`] of an `optimal` motion through its own `knots`: the tool path is the
+/// knots' tool points, verification and deviation as for every attempt.
+fn finish_attempt(
+    scenario: &Scenario,
+    robot: &Robot,
+    model: &ArmModel<'_>,
+    planner_run: PlannerRun,
+    knots: Vec<Vec<f64>>,
+    timing: PathTiming,
+    trajectory: Trajectory,
+) -> Result<Attempt, PipelineError> {
+    let rate = scenario.output.sample_rate;
+    let path = knots
+        .iter()
+        .map(|q| robot.tool_position(q))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| PipelineError::Verify(e.into()))?;
+    let verification = verify(robot, &trajectory, model, rate)?;
+    let deviation = path_deviation(robot, &trajectory, &path, rate)?;
+    Ok(Attempt {
+        planner: planner_run,
+        path,
+        joints: knots,
         timing,
         trajectory,
         verification,

@@ -151,8 +151,11 @@ pub struct PathTiming {
     pub velocities: Vec<Vec<f64>>,
     /// Acceleration at every path point (rad/s²): zeros except for `smooth` motion.
     pub accelerations: Vec<Vec<f64>>,
-    /// What the minimum-time spline optimiser did (`smooth` motion only).
+    /// What the minimum-time spline optimiser did (`smooth` and `optimal` motion).
     pub spline: Option<quintic::SplineReport>,
+    /// Why the motion the scenario asked for was replaced (`optimal` falling back to
+    /// `smooth`); `None` when it was not.
+    pub fallback: Option<String>,
 }
 
 impl PathTiming {
@@ -419,8 +422,10 @@ pub fn time_path(
             accelerations: zero_velocities.clone(),
             velocities: zero_velocities,
             spline: None,
+            fallback: None,
         }),
         Motion::Smooth => smooth_path(spec, joints, limits),
+        // Without the arm there is no constraint to move the knots under: `optimal_path`.
         motion @ Motion::Optimal => Err(TimingError::MotionUnavailable { motion }),
         Motion::Via => {
             let exact = TimingSpec {
@@ -453,6 +458,7 @@ pub fn time_path(
                 velocities,
                 accelerations: zero_velocities,
                 spline: None,
+                fallback: None,
             })
         }
     }
@@ -469,6 +475,18 @@ fn smooth_path(
     limits: &[Limits],
 ) -> Result<PathTiming, TimingError> {
     let spline = quintic::smooth(joints, limits, &quintic::SplineOptions::default())?;
+    spline_timing(spec, &spline, limits)
+}
+
+/// The [`PathTiming`] of a certified spline through its own knots
+/// ([`quintic::Spline::waypoints`]): each segment also reports, for comparison, the exact
+/// shortest duration of its joints alone and together for the spline's boundary states.
+fn spline_timing(
+    spec: &TimingSpec,
+    spline: &quintic::Spline,
+    limits: &[Limits],
+) -> Result<PathTiming, TimingError> {
+    let joints = spline.waypoints();
     let exact = TimingSpec {
         method: TimingMethod::Exact,
         ..spec.clone()
@@ -500,7 +518,45 @@ fn smooth_path(
         velocities: spline.velocities().to_vec(),
         accelerations: spline.accelerations().to_vec(),
         spline: Some(*spline.report()),
+        fallback: None,
     })
+}
+
+/// `optimal` motion ([`quintic::optimal`]): from the path's joint waypoints (a seed, not a
+/// constraint) to the goal, the interior knots free under the configuration `constraint`
+/// (the whole arm, [`crate::clearance_oracle::ArmClearance`]) and the `couplings` (the tool
+/// orientation, [`crate::clearance_oracle::tool_couplings`]); every accepted step passes
+/// `certify` (the pipeline's verification). Returns the timing through the optimiser's own
+/// knots and the spline.
+///
+/// # Errors
+/// [`TimingError::Quintic`] when the optimiser cannot start (a coupling broken at a
+/// waypoint, no certified seed) or rejects its input.
+pub fn optimal_path(
+    spec: &TimingSpec,
+    joints: &[Vec<f64>],
+    limits: &[Limits],
+    constraint: &dyn quintic::ConfigConstraint,
+    couplings: &[quintic::LinearCoupling],
+    certify: &mut dyn FnMut(&quintic::Spline) -> bool,
+) -> Result<(PathTiming, quintic::Spline), TimingError> {
+    let options = optimal_options();
+    let spline = quintic::optimal(joints, limits, constraint, couplings, &options, certify)?;
+    Ok((spline_timing(spec, &spline, limits)?, spline))
+}
+
+/// Clearance (m) the optimiser asks of the sampled motion beyond the requirement, so that
+/// the verification's bound between samples (the arm's travel between samples, halved up to
+/// `verify::MAX_REFINE_DEPTH` times) can certify it.
+pub const OPTIMAL_CLEARANCE_MARGIN: f64 = 2e-4;
+
+/// The options `optimal_path` runs [`quintic::optimal`] with.
+#[must_use]
+pub fn optimal_options() -> quintic::OptimalOptions {
+    quintic::OptimalOptions {
+        clearance_margin: OPTIMAL_CLEARANCE_MARGIN,
+        ..quintic::OptimalOptions::default()
+    }
 }
 
 #[cfg(test)]

@@ -109,9 +109,9 @@ fn disc_obstacle_free_knots_are_clear_certified_and_faster_than_rest_to_rest() {
             assert!(q.max_abs_acceleration().magnitude() <= l.acceleration);
         }
     }
-    // Ends fixed, interior knots free.
+    // Ends fixed, interior knots free (their number adaptive).
     assert_eq!(s.waypoints()[0], points[0]);
-    assert_eq!(s.waypoints()[3], points[3]);
+    assert_eq!(s.waypoints().last(), points.last());
     let r2r = r2r_total(&points, &lim);
     assert!(s.total_duration() < r2r, "{} vs {r2r}", s.total_duration());
     let fixed = smooth(&points, &lim, &SplineOptions::default()).unwrap();

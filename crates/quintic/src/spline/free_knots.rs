@@ -1,26 +1,48 @@
-//! Free knots ("optimal"): the interior knot positions move too, under a constraint over
+//! Free knots ("optimal"): the interior knots move too, under a constraint over
 //! configurations that this crate knows nothing behind.
 //!
-//! Same sequential convex programme as [`super::smooth`] (seed, linearised limits with
+//! # The programme
+//!
+//! Same sequential convex programme as [`super::smooth`] (linearised limits with
 //! correction rounds, trust region, uniform time scaling, exact-extrema certificate), with
 //! the interior knot positions as further variables and two more kinds of rows:
 //! - the constraint's clearance, linearised (value and gradient from the
 //!   [`ConfigConstraint`]) at [`OptimalOptions::clearance_phases`] phases of every piece:
-//!   `c(q(s)) + ∇c · Δq(s) >= 0`;
+//!   `c(q(s)) + ∇c · Δq(s) >= margin`;
 //! - the [`LinearCoupling`]s, kept exactly: they hold along the whole motion iff they hold
 //!   for the knot positions, velocities and accelerations (every piece is linear in them and
 //!   all joints share the duration), so `Σ c_j Δx_kj = 0` for each.
 //!
 //! Time scaling does not change the path, so it keeps the clearance. A step is accepted
 //! only when the scaled candidate meets the limits by the exact extrema, its clearance is
-//! `>= 0` at [`OptimalOptions::check_samples`] samples of every piece, and the caller's
-//! `certify` accepts the [`Spline`]: the sampled check is not a certificate, the caller's
-//! verification is. The seed is the fixed-knot optimum of [`super::smooth`] through the
-//! given waypoints when it keeps the couplings, clears the constraint and passes `certify`,
-//! otherwise rest-to-rest (which keeps every coupling and moves along the straight
-//! joint-space segments between the waypoints); the result is never slower than the seed.
+//! `>= margin` at [`OptimalOptions::check_samples`] samples of every piece, and the
+//! caller's `certify` accepts the [`Spline`]: the sampled check is not a certificate, the
+//! caller's verification is. When `certify` rejects a candidate that the sampled check
+//! passed, the margin is tightened ([`OptimalOptions::margin_growth`]) for the rest of the
+//! run.
 //!
-//! Not done: the number of knots is not adaptive (the knots are the distinct waypoints).
+//! # Seeds and knots
+//!
+//! Every seed is certified like a step (limits, sampled clearance, `certify`):
+//! 1. rest-to-rest through the waypoints (keeps every coupling; must be feasible);
+//! 2. the fixed-knot optimum of [`super::smooth`] through the waypoints, its knot velocities
+//!    and accelerations projected onto the couplings' null space and time-scaled;
+//! 3. the straight joint line from the first to the last waypoint (one rest-to-rest piece
+//!    split at equal times), **bent** where it is not clear: each interior knot is pushed
+//!    along the clearance gradient (projected onto the couplings) by the deficit of its
+//!    pieces, at most [`MAX_BEND_ROUNDS`] rounds;
+//! 4. a **coarse subset**: the best of 1-2 resampled at [`OptimalOptions::initial_knots`]
+//!    interior knots (states of the motion at equal time fractions; the Hermite pieces
+//!    between them follow it closely, not exactly).
+//!
+//! The programme runs from each coarse seed (3-4) with `initial_knots` interior knots and
+//! keeps the best; then, while it pays (a relative gain of at least
+//! [`OptimalOptions::knot_gain`]) and [`OptimalOptions::max_knots`] allows, it splits the
+//! [`OptimalOptions::knots_per_stage`] longest pieces at their middles (exactly: a quintic
+//! split at an interior time is the two quintics of its states there) and runs again. The
+//! result is the fastest certified motion seen, so never slower than any seed. Bounded by
+//! [`OptimalOptions::max_total_iterations`] subproblems and the optional
+//! [`OptimalOptions::max_wall_time`]; deterministic without the latter.
 
 use super::subproblem::{self, FreeKnots};
 use super::{
@@ -28,15 +50,11 @@ use super::{
     rest_seed,
 };
 use crate::{Limits, QuinticError};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Relative step of the default central-difference gradient of [`ConfigConstraint`]
 /// (times `max(1, |q_j|)`).
 pub const GRADIENT_STEP: f64 = 1e-6;
-
-/// Smallest unit of a knot move, as a fraction of what the joint travels in a mean piece
-/// at its velocity limit.
-const MIN_POSITION_SCALE: f64 = 0.01;
 
 /// A constraint over joint configurations: feasible where `clearance(q) >= 0`.
 ///
@@ -107,7 +125,9 @@ impl LinearCoupling {
 /// Options of [`optimal`]. `Default` gives the values documented per field.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OptimalOptions {
-    /// The options of the underlying programme (see [`SplineOptions`]).
+    /// The options of each stage's programme (see [`SplineOptions`]); its
+    /// `max_iterations` bounds one stage, its `max_wall_time` is not used (see
+    /// [`OptimalOptions::max_wall_time`]).
     pub spline: SplineOptions,
     /// Interior phases per piece where the clearance is linearised (>= 1); default 8.
     pub clearance_phases: usize,
@@ -120,6 +140,23 @@ pub struct OptimalOptions {
     /// a margin between samples (e.g. a Lipschitz bound) sets it here so that the
     /// optimiser does not push the motion into steps that `certify` rejects.
     pub clearance_margin: f64,
+    /// Factor (>= 1) by which the margin grows each time `certify` rejects a candidate the
+    /// sampled check passed; default 2.
+    pub margin_growth: f64,
+    /// Interior knots of the coarse seeds (>= 1); default 3.
+    pub initial_knots: usize,
+    /// Most interior knots the knot insertion goes to (>= `initial_knots`); default 9.
+    pub max_knots: usize,
+    /// Pieces split per insertion stage (>= 1); default 2.
+    pub knots_per_stage: usize,
+    /// Least relative gain of the total time for which knot insertion goes on (in
+    /// [0, 1)); default 2e-3.
+    pub knot_gain: f64,
+    /// Bound on subproblems over all seeds and stages (>= 1); default 600.
+    pub max_total_iterations: usize,
+    /// Optional wall-clock budget of the whole optimisation (the result then depends on the
+    /// machine's speed); default `None` (deterministic).
+    pub max_wall_time: Option<Duration>,
 }
 
 impl Default for OptimalOptions {
@@ -130,6 +167,13 @@ impl Default for OptimalOptions {
             check_samples: 64,
             coupling_tolerance: 1e-9,
             clearance_margin: 0.0,
+            margin_growth: 2.0,
+            initial_knots: 3,
+            max_knots: 9,
+            knots_per_stage: 2,
+            knot_gain: 2e-3,
+            max_total_iterations: 600,
+            max_wall_time: None,
         }
     }
 }
@@ -138,6 +182,30 @@ impl Default for OptimalOptions {
 /// [`OptimalOptions::check_samples`].
 pub const MAX_CLEARANCE_SAMPLES: usize = 10_000;
 
+/// Largest accepted [`OptimalOptions::max_knots`].
+pub const MAX_FREE_KNOTS: usize = 1000;
+
+/// Rounds of the bending of the straight-line seed.
+pub const MAX_BEND_ROUNDS: usize = 40;
+
+/// Each bending round pushes a knot by its deficit times this (over-relaxation, so that
+/// the bent line clears the margin rather than touching it).
+const BEND_OVERSHOOT: f64 = 1.5;
+
+/// The linearised clearance rows ask for this times the margin that the sampled check of a
+/// candidate asks for: room for the clearance between the linearisation phases.
+const ROW_MARGIN_FACTOR: f64 = 2.0;
+
+/// Most local minima of the sampled clearance per piece added as linearisation phases.
+pub const MAX_MINIMA_PER_PIECE: usize = 4;
+
+/// Smallest unit of a knot move, as a fraction of what the joint travels in a mean piece
+/// at its velocity limit.
+const MIN_POSITION_SCALE: f64 = 0.01;
+
+/// Squared norms below this (of a projected gradient, of a coupling row) count as zero.
+const TINY_NORM2: f64 = 1e-24;
+
 impl OptimalOptions {
     /// Checks every option is in range.
     ///
@@ -145,30 +213,75 @@ impl OptimalOptions {
     /// [`QuinticError::InvalidOption`] naming the first bad option.
     pub fn validate(&self) -> Result<(), QuinticError> {
         self.spline.validate()?;
-        let bad = |field, value: usize| QuinticError::InvalidOption {
+        let bad = |field, value: usize, requirement| QuinticError::InvalidOption {
             field,
             value: value as f64,
-            requirement: "in [1, MAX_CLEARANCE_SAMPLES (10000)]",
+            requirement,
         };
+        let samples = "in [1, MAX_CLEARANCE_SAMPLES (10000)]";
         if !(1..=MAX_CLEARANCE_SAMPLES).contains(&self.clearance_phases) {
-            return Err(bad("clearance_phases", self.clearance_phases));
+            return Err(bad("clearance_phases", self.clearance_phases, samples));
         }
         if !(1..=MAX_CLEARANCE_SAMPLES).contains(&self.check_samples) {
-            return Err(bad("check_samples", self.check_samples));
+            return Err(bad("check_samples", self.check_samples, samples));
         }
-        if !(self.clearance_margin >= 0.0 && self.clearance_margin.is_finite()) {
-            return Err(QuinticError::InvalidOption {
-                field: "clearance_margin",
-                value: self.clearance_margin,
-                requirement: "finite and >= 0",
-            });
+        if !(1..=MAX_FREE_KNOTS).contains(&self.initial_knots) {
+            return Err(bad(
+                "initial_knots",
+                self.initial_knots,
+                "in [1, MAX_FREE_KNOTS (1000)]",
+            ));
         }
-        if !(self.coupling_tolerance >= 0.0 && self.coupling_tolerance.is_finite()) {
-            return Err(QuinticError::InvalidOption {
-                field: "coupling_tolerance",
-                value: self.coupling_tolerance,
-                requirement: "finite and >= 0",
-            });
+        if !(self.initial_knots..=MAX_FREE_KNOTS).contains(&self.max_knots) {
+            return Err(bad(
+                "max_knots",
+                self.max_knots,
+                "in [initial_knots, MAX_FREE_KNOTS (1000)]",
+            ));
+        }
+        if !(1..=MAX_FREE_KNOTS).contains(&self.knots_per_stage) {
+            return Err(bad(
+                "knots_per_stage",
+                self.knots_per_stage,
+                "in [1, MAX_FREE_KNOTS (1000)]",
+            ));
+        }
+        if self.max_total_iterations == 0 {
+            return Err(bad("max_total_iterations", 0, ">= 1"));
+        }
+        for (field, value, ok, requirement) in [
+            (
+                "clearance_margin",
+                self.clearance_margin,
+                self.clearance_margin >= 0.0 && self.clearance_margin.is_finite(),
+                "finite and >= 0",
+            ),
+            (
+                "coupling_tolerance",
+                self.coupling_tolerance,
+                self.coupling_tolerance >= 0.0 && self.coupling_tolerance.is_finite(),
+                "finite and >= 0",
+            ),
+            (
+                "margin_growth",
+                self.margin_growth,
+                self.margin_growth >= 1.0 && self.margin_growth.is_finite(),
+                "finite and >= 1",
+            ),
+            (
+                "knot_gain",
+                self.knot_gain,
+                (0.0..1.0).contains(&self.knot_gain),
+                "in [0, 1)",
+            ),
+        ] {
+            if !ok {
+                return Err(QuinticError::InvalidOption {
+                    field,
+                    value,
+                    requirement,
+                });
+            }
         }
         Ok(())
     }
@@ -180,28 +293,46 @@ fn sampled_clearance(
     constraint: &dyn ConfigConstraint,
     samples: usize,
 ) -> Result<(f64, f64), QuinticError> {
-    let dof = it.dof;
-    let mut worst = (f64::INFINITY, 0.0);
+    let worst = piece_clearances(it, constraint, samples)?;
     let mut start = 0.0;
+    let mut out = (f64::INFINITY, 0.0);
+    for (i, &(c, t)) in worst.iter().enumerate() {
+        if c < out.0 {
+            out = (c, start + t);
+        }
+        start += it.h[i];
+    }
+    Ok(out)
+}
+
+/// Per piece, the smallest sampled clearance (NaN counts as `-inf`) and when (s from the
+/// piece's start).
+fn piece_clearances(
+    it: &Iterate,
+    constraint: &dyn ConfigConstraint,
+    samples: usize,
+) -> Result<Vec<(f64, f64)>, QuinticError> {
+    let dof = it.dof;
     let mut q = vec![0.0; dof];
+    let mut out = Vec::with_capacity(it.h.len());
     for i in 0..it.h.len() {
         let pieces: Vec<_> = (0..dof)
             .map(|j| it.quintic(i, j))
             .collect::<Result<_, _>>()?;
+        let mut worst = (f64::INFINITY, 0.0);
         for k in 0..=samples {
             let t = it.h[i] * k as f64 / samples as f64;
             for (qj, piece) in q.iter_mut().zip(&pieces) {
                 *qj = piece.position(t);
             }
             let c = constraint.clearance(&q);
-            // NaN counts as infeasible.
             if c.is_nan() || c < worst.0 {
-                worst = (if c.is_nan() { f64::NEG_INFINITY } else { c }, start + t);
+                worst = (if c.is_nan() { f64::NEG_INFINITY } else { c }, t);
             }
         }
-        start += it.h[i];
+        out.push(worst);
     }
-    Ok(worst)
+    Ok(out)
 }
 
 /// The spline of an iterate whose knots may have moved (the knots are its waypoints).
@@ -215,18 +346,375 @@ fn spline_of(
     build(&points, &points, &map, it, limits, report)
 }
 
+/// Projects vectors onto the null space of the couplings' coefficient rows.
+struct NullSpace {
+    /// Orthonormal basis of the rows' span (Gram-Schmidt).
+    basis: Vec<Vec<f64>>,
+}
+
+impl NullSpace {
+    fn new(couplings: &[LinearCoupling]) -> NullSpace {
+        let mut basis: Vec<Vec<f64>> = Vec::new();
+        for c in couplings {
+            let mut r = c.coefficients.clone();
+            for b in &basis {
+                let d: f64 = r.iter().zip(b).map(|(x, y)| x * y).sum();
+                r.iter_mut().zip(b).for_each(|(x, y)| *x -= d * y);
+            }
+            let n2: f64 = r.iter().map(|x| x * x).sum();
+            if n2 > TINY_NORM2 {
+                let n = n2.sqrt();
+                r.iter_mut().for_each(|x| *x /= n);
+                basis.push(r);
+            }
+        }
+        NullSpace { basis }
+    }
+
+    fn project(&self, x: &mut [f64]) {
+        for b in &self.basis {
+            let d: f64 = x.iter().zip(b).map(|(u, v)| u * v).sum();
+            x.iter_mut().zip(b).for_each(|(u, v)| *u -= d * v);
+        }
+    }
+}
+
+/// The state (position, velocity, acceleration per joint) of `it` at time `t` (s).
+fn state_at(it: &Iterate, t: f64) -> Result<[Vec<f64>; 3], QuinticError> {
+    let m = it.h.len();
+    let mut start = 0.0;
+    let mut i = 0;
+    while i + 1 < m && start + it.h[i] <= t {
+        start += it.h[i];
+        i += 1;
+    }
+    let local = (t - start).clamp(0.0, it.h[i]);
+    let mut out = [
+        Vec::with_capacity(it.dof),
+        Vec::with_capacity(it.dof),
+        Vec::with_capacity(it.dof),
+    ];
+    for j in 0..it.dof {
+        let s = it.quintic(i, j)?.state(local);
+        out[0].push(s.position);
+        out[1].push(s.velocity);
+        out[2].push(s.acceleration);
+    }
+    Ok(out)
+}
+
+/// An iterate through the states of `it` at `times` (interior, increasing), with its ends.
+fn resampled(it: &Iterate, times: &[f64]) -> Result<Iterate, QuinticError> {
+    let dof = it.dof;
+    let total = it.total();
+    let m = times.len() + 1;
+    let mut p = it.p[..dof].to_vec();
+    let mut v = it.v[..dof].to_vec();
+    let mut a = it.a[..dof].to_vec();
+    for &t in times {
+        let [pos, vel, acc] = state_at(it, t)?;
+        p.extend(pos);
+        v.extend(vel);
+        a.extend(acc);
+    }
+    let last = it.h.len() * dof;
+    p.extend_from_slice(&it.p[last..]);
+    v.extend_from_slice(&it.v[last..]);
+    a.extend_from_slice(&it.a[last..]);
+    let mut knots = vec![0.0];
+    knots.extend_from_slice(times);
+    knots.push(total);
+    let h: Vec<f64> = knots.windows(2).map(|w| w[1] - w[0]).collect();
+    let mut out = Iterate {
+        dof,
+        p,
+        displacement: vec![0.0; m * dof],
+        h,
+        v,
+        a,
+    };
+    out.refresh_displacements();
+    Ok(out)
+}
+
+/// `it` with its `count` longest pieces split at their middles (the same motion).
+fn split_longest(it: &Iterate, count: usize) -> Result<Iterate, QuinticError> {
+    let mut order: Vec<usize> = (0..it.h.len()).collect();
+    order.sort_by(|&x, &y| it.h[y].total_cmp(&it.h[x]).then(x.cmp(&y)));
+    let mut chosen: Vec<usize> = order.into_iter().take(count).collect();
+    chosen.sort_unstable();
+    let mut times = Vec::with_capacity(it.h.len() - 1 + chosen.len());
+    let mut start = 0.0;
+    for i in 0..it.h.len() {
+        if chosen.binary_search(&i).is_ok() {
+            times.push(start + 0.5 * it.h[i]);
+        }
+        start += it.h[i];
+        if i + 1 < it.h.len() {
+            times.push(start);
+        }
+    }
+    resampled(it, &times)
+}
+
+/// What one run of [`optimal`] carries from stage to stage.
+struct Run<'a, 'c> {
+    limits: &'a [Limits],
+    constraint: &'a dyn ConfigConstraint,
+    couplings: &'a [LinearCoupling],
+    options: &'a OptimalOptions,
+    certify: &'c mut dyn FnMut(&Spline) -> bool,
+    /// The clearance asked of every accepted step (grows when `certify` rejects).
+    margin: f64,
+    deadline: Option<Instant>,
+    report: SplineReport,
+}
+
+impl Run<'_, '_> {
+    fn out_of_time(&self) -> bool {
+        self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
+    /// Time-scales `it` to its limits and accepts it when the sampled clearance clears the
+    /// margin and `certify` passes (tightening the margin when only `certify` fails).
+    fn accept(&mut self, it: &Iterate) -> Option<Iterate> {
+        let next = it.certified(self.limits)?;
+        let (c, _) = sampled_clearance(&next, self.constraint, self.options.check_samples).ok()?;
+        if c < self.margin {
+            return None;
+        }
+        let spline = spline_of(&next, self.limits, self.report).ok()?;
+        if (self.certify)(&spline) {
+            Some(next)
+        } else {
+            self.margin *= self.options.margin_growth;
+            None
+        }
+    }
+
+    /// The couplings' residual of every knot of `it` within the tolerance (positions with
+    /// their offsets, velocities and accelerations homogeneous)?
+    fn keeps_couplings(&self, it: &Iterate) -> bool {
+        let tol = self.options.coupling_tolerance;
+        self.couplings.iter().all(|c| {
+            let homogeneous = |x: &[f64]| {
+                c.coefficients
+                    .iter()
+                    .zip(x)
+                    .map(|(a, b)| a * b)
+                    .sum::<f64>()
+                    .abs()
+                    <= tol
+            };
+            it.p.chunks(it.dof).all(|x| c.residual(x).abs() <= tol)
+                && it.v.chunks(it.dof).all(homogeneous)
+                && it.a.chunks(it.dof).all(homogeneous)
+        })
+    }
+
+    /// The straight joint line from the first to the last knot of `rest` with `knots`
+    /// interior knots, bent clear of the constraint (see the module docs).
+    fn bent_line(&self, rest: &Iterate, knots: usize) -> Option<Iterate> {
+        let dof = rest.dof;
+        let last = rest.h.len() * dof;
+        let ends = [rest.p[..dof].to_vec(), rest.p[last..].to_vec()];
+        let line = rest_seed(&ends, self.limits).ok()?.0;
+        let h = line.total() / (knots + 1) as f64;
+        let times: Vec<f64> = (1..=knots).map(|k| h * k as f64).collect();
+        let mut it = resampled(&line, &times).ok()?;
+        let null = NullSpace::new(self.couplings);
+        let samples = self.options.check_samples;
+        let target = self.margin.max(f64::MIN_POSITIVE);
+        let mut grad = vec![0.0; dof];
+        for _ in 0..MAX_BEND_ROUNDS {
+            let worst = piece_clearances(&it, self.constraint, samples).ok()?;
+            if worst.iter().all(|&(c, _)| c >= target) {
+                return Some(it);
+            }
+            // Each interior knot moves for the worse of its two pieces, along the gradient
+            // at that piece's worst sample.
+            let mut moves = vec![0.0; it.p.len()];
+            for k in 1..it.h.len() {
+                let (i, (c, t)) = [(k - 1, worst[k - 1]), (k, worst[k])]
+                    .into_iter()
+                    .min_by(|a, b| a.1.0.total_cmp(&b.1.0))?;
+                if c >= target || !c.is_finite() {
+                    continue;
+                }
+                let q: Vec<f64> = (0..dof)
+                    .map(|j| it.quintic(i, j).map(|p| p.position(t)))
+                    .collect::<Result<_, _>>()
+                    .ok()?;
+                self.constraint.gradient(&q, &mut grad);
+                null.project(&mut grad);
+                let n2: f64 = grad.iter().map(|g| g * g).sum();
+                if !(n2 > TINY_NORM2 && n2.is_finite()) {
+                    continue;
+                }
+                let step = BEND_OVERSHOOT * (target - c) / n2;
+                for j in 0..dof {
+                    moves[k * dof + j] += step * grad[j];
+                }
+            }
+            it.p.iter_mut().zip(&moves).for_each(|(p, d)| *p += d);
+            it.refresh_displacements();
+            it = it.certified(self.limits)?;
+        }
+        None
+    }
+
+    /// The sequential convex programme from the certified `current` (see
+    /// [`super::smooth`]), at most `budget` subproblems; the best certified iterate.
+    fn descend(&mut self, mut current: Iterate, budget: usize) -> Iterate {
+        let (m, dof) = (current.h.len(), current.dof);
+        if m == 1 {
+            return current;
+        }
+        let opts = self.options.spline;
+        let layout = subproblem::Layout {
+            m,
+            dof,
+            free_positions: true,
+        };
+        let total = current.total();
+        let phases: Vec<f64> = (0..=self.options.clearance_phases + 1)
+            .map(|k| k as f64 / (self.options.clearance_phases + 1) as f64)
+            .collect();
+        // The unit of a knot move: the joint's mean displacement per piece (or, for a joint
+        // that does not move, what it could travel in a mean piece at MIN_POSITION_SCALE of
+        // its velocity limit).
+        let position_scale: Vec<f64> = self
+            .limits
+            .iter()
+            .enumerate()
+            .map(|(j, l)| {
+                let mean = (0..m)
+                    .map(|i| current.displacement[i * dof + j].abs())
+                    .sum::<f64>()
+                    / m as f64;
+                mean.max(MIN_POSITION_SCALE * l.velocity * total / m as f64)
+            })
+            .collect();
+        let mut rho = opts.initial_trust_radius;
+        for _ in 0..budget.min(opts.max_iterations) {
+            if self.out_of_time() {
+                self.report.stop = StopReason::WallTimeLimit;
+                break;
+            }
+            if rho < opts.min_trust_radius {
+                self.report.stop = StopReason::TrustRegionCollapsed;
+                break;
+            }
+            self.report.iterations += 1;
+            let free = FreeKnots {
+                constraint: self.constraint,
+                couplings: self.couplings,
+                phases: phases.clone(),
+                piece_phases: self.local_minima(&current),
+                position_scale: position_scale.clone(),
+                margin: self.margin * ROW_MARGIN_FACTOR,
+            };
+            let Some(step) = subproblem::solve(
+                &current,
+                self.limits,
+                rho,
+                &opts,
+                self.deadline,
+                Some(&free),
+            ) else {
+                self.report.solver_failures += 1;
+                rho *= super::REJECT_FACTOR;
+                continue;
+            };
+            if step.predicted < opts.tolerance {
+                self.report.stop = StopReason::Converged;
+                break;
+            }
+            let before = current.total();
+            let mut accepted = None;
+            for y in &step.candidates {
+                let trial = subproblem::apply(&current, y, self.limits, &layout, Some(&free));
+                if trial
+                    .certified(self.limits)
+                    .is_some_and(|t| t.total() < before)
+                    && let Some(next) = self.accept(&trial)
+                {
+                    accepted = Some(next);
+                    break;
+                }
+            }
+            match accepted {
+                Some(next) => {
+                    let ratio = (before - next.total()) / before / step.predicted;
+                    rho = super::next_trust_radius(rho, ratio);
+                    current = next;
+                    self.report.accepted_steps += 1;
+                }
+                None => rho *= super::REJECT_FACTOR,
+            }
+        }
+        current
+    }
+
+    /// Per piece of `it`, the phases where its clearance sampled at
+    /// [`OptimalOptions::check_samples`] has a local minimum (at most
+    /// [`MAX_MINIMA_PER_PIECE`], lowest first): the linearisation there holds the dips
+    /// between the fixed phases.
+    fn local_minima(&self, it: &Iterate) -> Vec<Vec<f64>> {
+        let samples = self.options.check_samples;
+        let dof = it.dof;
+        let mut q = vec![0.0; dof];
+        (0..it.h.len())
+            .map(|i| {
+                let Ok(pieces) = (0..dof)
+                    .map(|j| it.quintic(i, j))
+                    .collect::<Result<Vec<_>, _>>()
+                else {
+                    return Vec::new();
+                };
+                let values: Vec<f64> = (0..=samples)
+                    .map(|k| {
+                        let t = it.h[i] * k as f64 / samples as f64;
+                        for (qj, p) in q.iter_mut().zip(&pieces) {
+                            *qj = p.position(t);
+                        }
+                        self.constraint.clearance(&q)
+                    })
+                    .collect();
+                let mut minima: Vec<(f64, f64)> = (1..samples)
+                    .filter(|&k| values[k] <= values[k - 1] && values[k] < values[k + 1])
+                    .map(|k| (values[k], k as f64 / samples as f64))
+                    .collect();
+                minima.sort_by(|a, b| a.0.total_cmp(&b.0));
+                minima
+                    .into_iter()
+                    .take(MAX_MINIMA_PER_PIECE)
+                    .map(|m| m.1)
+                    .collect()
+            })
+            .collect()
+    }
+
+    fn iterations_left(&self) -> usize {
+        self.options
+            .max_total_iterations
+            .saturating_sub(self.report.iterations)
+    }
+}
+
 /// The minimum-time C2 quintic spline from the first to the last of `waypoints` whose
-/// interior knots (starting at the other waypoints) may move, under per-joint `limits`,
-/// the configuration `constraint` (clearance `>= 0`, sampled) and the linear `couplings`
-/// (exact); see the module documentation. Every accepted step, and so the result, passes
-/// the caller's `certify`. [`Spline::waypoints`] of the result are the moved knots.
+/// interior knots are free, under per-joint `limits`, the configuration `constraint`
+/// (clearance `>= 0`, sampled) and the linear `couplings` (exact); the interior waypoints
+/// are a seed, not a constraint (see the module documentation for the seeds and the knot
+/// insertion). Every accepted step, and so the result, passes the caller's `certify`.
+/// [`Spline::waypoints`] of the result are its own knots.
 ///
 /// # Errors
 /// As [`super::smooth`]; [`QuinticError::LengthMismatch`] when the constraint or a coupling
 /// has another number of joints; [`QuinticError::CouplingViolated`] when a waypoint breaks a
 /// coupling by more than [`OptimalOptions::coupling_tolerance`];
-/// [`QuinticError::SeedInfeasible`] when the rest-to-rest seed has a negative sampled
-/// clearance or `certify` rejects it.
+/// [`QuinticError::SeedInfeasible`] when the rest-to-rest seed has a sampled clearance
+/// below the margin or `certify` rejects it.
 pub fn optimal(
     waypoints: &[Vec<f64>],
     limits: &[Limits],
@@ -266,27 +754,41 @@ pub fn optimal(
             }
         }
     }
-    let (mut current, rest_to_rest_total) = rest_seed(&distinct, limits)?;
-    let seed_total = current.total();
-    let mut report = SplineReport {
-        seed: SeedKind::RestToRest,
-        seed_total,
-        rest_to_rest_total,
-        iterations: 0,
-        accepted_steps: 0,
-        solver_failures: 0,
-        stop: StopReason::IterationLimit,
-        limit_ratio: f64::NAN,
+    let (rest, rest_to_rest_total) = rest_seed(&distinct, limits)?;
+    let mut run = Run {
+        limits,
+        constraint,
+        couplings,
+        options,
+        certify,
+        margin: options.clearance_margin,
+        deadline: options.max_wall_time.map(|budget| started + budget),
+        report: SplineReport {
+            seed: SeedKind::RestToRest,
+            seed_total: rest.total(),
+            rest_to_rest_total,
+            iterations: 0,
+            accepted_steps: 0,
+            solver_failures: 0,
+            stop: StopReason::IterationLimit,
+            limit_ratio: f64::NAN,
+        },
     };
-    let (clearance, time) = sampled_clearance(&current, constraint, options.check_samples)?;
-    if clearance < options.clearance_margin || !certify(&spline_of(&current, limits, report)?) {
+    let (clearance, time) = sampled_clearance(&rest, constraint, options.check_samples)?;
+    let Some(rest) = (clearance >= run.margin)
+        .then(|| run.accept(&rest))
+        .flatten()
+    else {
         return Err(QuinticError::SeedInfeasible { clearance, time });
-    }
-    // The fixed-knot optimum through the same waypoints is a better seed when it keeps the
-    // couplings (its velocities and accelerations are not constrained by them), clears the
-    // constraint and passes `certify`.
-    if let Ok(fixed) = super::smooth(&distinct, limits, &options.spline) {
-        let mut seed = current.clone();
+    };
+    let mut best = rest.clone();
+    // The fixed-knot optimum, its velocities and accelerations projected onto the
+    // couplings (positions keep them already).
+    if distinct.len() > 2
+        && let Ok(fixed) = super::smooth(&distinct, limits, &options.spline)
+    {
+        let null = NullSpace::new(couplings);
+        let mut seed = rest.clone();
         seed.h = fixed
             .trajectory()
             .segments()
@@ -295,104 +797,78 @@ pub fn optimal(
             .collect();
         seed.v = fixed.velocities().iter().flatten().copied().collect();
         seed.a = fixed.accelerations().iter().flatten().copied().collect();
-        let keeps = couplings.iter().all(|c| {
-            let homogeneous = LinearCoupling {
-                offset: 0.0,
-                ..c.clone()
-            };
-            fixed
-                .velocities()
-                .iter()
-                .chain(fixed.accelerations())
-                .all(|x| homogeneous.residual(x).abs() <= options.coupling_tolerance)
-        });
-        if keeps
-            && seed.total() < current.total()
-            && seed.limit_ratio(limits).is_ok_and(|r| r <= 1.0)
-            && sampled_clearance(&seed, constraint, options.check_samples)
-                .is_ok_and(|(c, _)| c >= options.clearance_margin)
-            && spline_of(&seed, limits, report).is_ok_and(|s| certify(&s))
+        seed.v.chunks_mut(dof).for_each(|x| null.project(x));
+        seed.a.chunks_mut(dof).for_each(|x| null.project(x));
+        if run.keeps_couplings(&seed)
+            && let Some(seed) = run.accept(&seed)
+            && seed.total() < best.total()
         {
-            current = seed;
-            report.seed = SeedKind::FixedKnots;
-            report.seed_total = current.total();
+            best = seed;
+            run.report.seed = SeedKind::FixedKnots;
         }
     }
-    let m = current.h.len();
-    if m == 1 {
-        report.stop = StopReason::SinglePiece;
-        return spline_of(&current, limits, report);
+    run.report.seed_total = best.total();
+    if best.h.len() == 1 {
+        run.report.stop = StopReason::SinglePiece;
+        return spline_of(&best, limits, run.report);
     }
-    let layout = subproblem::Layout {
-        m,
-        dof,
-        free_positions: true,
-    };
-    let free = FreeKnots {
-        constraint,
-        couplings,
-        phases: (0..=options.clearance_phases + 1)
-            .map(|k| k as f64 / (options.clearance_phases + 1) as f64)
-            .collect(),
-        // The unit of a knot move: the joint's mean displacement per piece (or, for a joint
-        // that does not move, what it could travel in a mean piece at MIN_POSITION_SCALE of
-        // its velocity limit).
-        position_scale: limits
-            .iter()
-            .enumerate()
-            .map(|(j, l)| {
-                let mean = (0..m)
-                    .map(|i| current.displacement[i * dof + j].abs())
-                    .sum::<f64>()
-                    / m as f64;
-                mean.max(MIN_POSITION_SCALE * l.velocity * seed_total / m as f64)
-            })
-            .collect(),
-        margin: options.clearance_margin,
-    };
-    let opts = &options.spline;
-    let mut rho = opts.initial_trust_radius;
-    while report.iterations < opts.max_iterations {
-        let deadline = opts.max_wall_time.map(|budget| started + budget);
-        if deadline.is_some_and(|d| Instant::now() >= d) {
-            report.stop = StopReason::WallTimeLimit;
-            break;
+    // Coarse seeds with `initial_knots` interior knots: the best motion so far resampled,
+    // and the straight line bent.
+    let knots = options.initial_knots;
+    let coarse_times: Vec<f64> = (1..=knots)
+        .map(|k| best.total() * k as f64 / (knots + 1) as f64)
+        .collect();
+    let mut starts = Vec::new();
+    if let Ok(coarse) = resampled(&best, &coarse_times)
+        && run.keeps_couplings(&coarse)
+        && let Some(coarse) = run.accept(&coarse)
+    {
+        starts.push(coarse);
+    }
+    if let Some(line) = run.bent_line(&rest, knots)
+        && run.keeps_couplings(&line)
+        && let Some(line) = run.accept(&line)
+    {
+        starts.push(line);
+    }
+    if starts.is_empty() {
+        // No coarse seed clears: optimise the knots of the best seed itself.
+        starts.push(best.clone());
+    }
+    let mut stage_best: Option<Iterate> = None;
+    for start in starts {
+        let budget = run.iterations_left();
+        let out = run.descend(start, budget);
+        if stage_best.as_ref().is_none_or(|b| out.total() < b.total()) {
+            stage_best = Some(out);
         }
-        if rho < opts.min_trust_radius {
-            report.stop = StopReason::TrustRegionCollapsed;
-            break;
-        }
-        report.iterations += 1;
-        let Some(step) = subproblem::solve(&current, limits, rho, opts, deadline, Some(&free))
+    }
+    let mut current = stage_best.unwrap_or_else(|| best.clone());
+    // Knot insertion while it pays.
+    while current.h.len() - 1 + options.knots_per_stage <= options.max_knots
+        && run.iterations_left() > 0
+        && !run.out_of_time()
+    {
+        let Some(split) = split_longest(&current, options.knots_per_stage)
+            .ok()
+            .and_then(|s| run.accept(&s))
         else {
-            report.solver_failures += 1;
-            rho *= super::REJECT_FACTOR;
-            continue;
+            break;
         };
-        if step.predicted < opts.tolerance {
-            report.stop = StopReason::Converged;
+        let budget = run.iterations_left();
+        let next = run.descend(split, budget);
+        // More knots only where they pay.
+        let gain = (current.total() - next.total()) / current.total();
+        if gain < options.knot_gain {
             break;
         }
-        let total = current.total();
-        let accepted = step.candidates.iter().find_map(|y| {
-            subproblem::apply(&current, y, limits, &layout, Some(&free))
-                .certified(limits)
-                .filter(|next| {
-                    next.total() < total
-                        && sampled_clearance(next, constraint, options.check_samples)
-                            .is_ok_and(|(c, _)| c >= options.clearance_margin)
-                        && spline_of(next, limits, report).is_ok_and(|s| certify(&s))
-                })
-        });
-        match accepted {
-            Some(next) => {
-                let ratio = (total - next.total()) / total / step.predicted;
-                rho = super::next_trust_radius(rho, ratio);
-                current = next;
-                report.accepted_steps += 1;
-            }
-            None => rho *= super::REJECT_FACTOR,
-        }
+        current = next;
     }
-    spline_of(&current, limits, report)
+    if current.total() < best.total() {
+        best = current;
+    }
+    if run.report.iterations >= options.max_total_iterations {
+        run.report.stop = StopReason::IterationLimit;
+    }
+    spline_of(&best, limits, run.report)
 }

@@ -29,6 +29,10 @@ const MAX_SHRINK: f64 = 0.5;
 /// solve gets a cutting-plane row at its peak phase.
 const CUT_TOLERANCE: f64 = 1e-7;
 
+/// Largest share of its reach inside the box by which a clearance row below its margin
+/// asks the step to recover.
+const CLEARANCE_PUSH: f64 = 0.5;
+
 /// Relative accuracy asked of clarabel (gap and feasibility); the certificate does not
 /// depend on it, only the quality of a step does.
 const SOLVER_TOLERANCE: f64 = 1e-7;
@@ -359,8 +363,10 @@ pub(crate) struct FreeKnots<'a> {
     pub constraint: &'a dyn super::ConfigConstraint,
     /// Linear equalities between joints.
     pub couplings: &'a [super::LinearCoupling],
-    /// Interior phases per piece where the clearance is linearised.
+    /// Phases of every piece where the clearance is linearised.
     pub phases: Vec<f64>,
+    /// Further phases per piece (e.g. where its sampled clearance has a local minimum).
+    pub piece_phases: Vec<Vec<f64>>,
     /// Per joint, the unit of a position step (rad).
     pub position_scale: Vec<f64>,
     /// The clearance the rows ask for (`c(q) >= margin`).
@@ -382,7 +388,8 @@ fn add_clearance_rows(
     let mut grad = vec![0.0; dof];
     let mut sens = Vec::with_capacity(dof);
     for i in 0..layout.m {
-        for &s in &f.phases {
+        let extra = f.piece_phases.get(i).map_or(&[][..], Vec::as_slice);
+        for &s in f.phases.iter().chain(extra) {
             sens.clear();
             for (j, qj) in q.iter_mut().enumerate() {
                 let ps = it.piece(i, j).position_sensitivity(s);
@@ -410,15 +417,18 @@ fn add_clearance_rows(
             if c0 - reach > 0.0 {
                 continue;
             }
+            // Below the margin the row asks for a recovery, at most CLEARANCE_PUSH of what
+            // the box can reach (so that the row stays feasible inside it).
+            let base = c0.max(-CLEARANCE_PUSH * reach);
             rows.clearance.push(ClearanceRow {
                 row: rows.b.len(),
                 piece: i,
                 phase: s,
                 clearance: c0,
-                base: c0.max(0.0),
+                base,
                 entries: entries.clone(),
             });
-            rows.push(&entries, c0.max(0.0));
+            rows.push(&entries, base);
         }
     }
 }
@@ -456,7 +466,8 @@ struct ClearanceRow {
     phase: f64,
     /// The clearance at the current spline.
     clearance: f64,
-    /// The uncorrected bound (the clearance clamped at 0).
+    /// The uncorrected bound (the clearance minus the margin, at least `-CLEARANCE_PUSH`
+    /// times the row's reach).
     base: f64,
     entries: Vec<(usize, f64)>,
 }

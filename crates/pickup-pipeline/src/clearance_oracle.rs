@@ -1,0 +1,202 @@
+//! The whole arm as a constraint over configurations for `timing.motion = "optimal"`:
+//! [`ArmClearance`] implements [`quintic::ConfigConstraint`] with the one whole-arm model of
+//! [`crate::arm`] (every piece as a capsule against the obstacles, the ground, the arm
+//! itself), and [`tool_couplings`] turns the task's tool orientation into the linear
+//! couplings the optimiser keeps exactly.
+//!
+//! The clearance of a configuration `q` is the worst reading of [`ArmModel::check`] against
+//! its requirement ([`crate::arm::ArmCheck::worst`]): the smallest obstacle clearance minus
+//! `planner.clearance` (m), or the ground or self-collision slack, whichever is smaller.
+//! Feasible where `>= 0`, exactly what verification asks of every sample. It is a minimum
+//! over pieces and obstacles, so it is not smooth where the closest pair changes; the
+//! optimiser only linearises it locally and certifies every step with the pipeline's own
+//! verification.
+
+use std::cell::RefCell;
+
+use glam::DVec3;
+use quintic::{ConfigConstraint, LinearCoupling, QuinticError};
+
+use crate::arm::ArmModel;
+use crate::robot::Robot;
+use crate::scenario::ToolSpec;
+
+/// The whole-arm clearance over configurations (see the module docs).
+pub struct ArmClearance<'a> {
+    model: &'a ArmModel<'a>,
+    /// Scratch for the arm's polyline, reused by every evaluation.
+    points: RefCell<Vec<DVec3>>,
+    /// A tool path (m) and the tolerance (m) the tool must stay within of it, if any.
+    band: Option<(Vec<DVec3>, f64)>,
+}
+
+impl std::fmt::Debug for ArmClearance<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ArmClearance")
+            .field("model", self.model)
+            .finish()
+    }
+}
+
+impl<'a> ArmClearance<'a> {
+    /// The constraint of `model`.
+    #[must_use]
+    pub fn new(model: &'a ArmModel<'a>) -> Self {
+        Self {
+            model,
+            points: RefCell::new(Vec::new()),
+            band: None,
+        }
+    }
+
+    /// The same constraint that also keeps the tool point (the arm polyline's last point)
+    /// within `tolerance` (m) of the polyline `path` (m): the reading is then the smaller of
+    /// the arm's and `tolerance - distance` (m). `None` leaves it as it is.
+    #[must_use]
+    pub fn with_path_band(self, band: Option<(Vec<DVec3>, f64)>) -> Self {
+        Self { band, ..self }
+    }
+}
+
+/// Distance (m) from `p` to the polyline `path` (`+inf` for an empty one).
+fn polyline_distance(p: DVec3, path: &[DVec3]) -> f64 {
+    if let [only] = path {
+        return (p - *only).length();
+    }
+    path.windows(2)
+        .map(|w| {
+            let d = w[1] - w[0];
+            let len2 = d.length_squared();
+            let s = if len2 > 0.0 {
+                ((p - w[0]).dot(d) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (p - (w[0] + d * s)).length()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+impl ConfigConstraint for ArmClearance<'_> {
+    fn dof(&self) -> usize {
+        self.model.chain().dof()
+    }
+
+    /// The worst reading against its requirement (m); `+inf` for a scene with nothing to
+    /// hit, `-inf` where the kinematics reject `q`.
+    fn clearance(&self, q: &[f64]) -> f64 {
+        let mut points = self.points.borrow_mut();
+        if self.model.points_into(q, &mut points).is_err() {
+            return f64::NEG_INFINITY;
+        }
+        let arm = self
+            .model
+            .check_points(&points)
+            .worst(self.model.clearance())
+            .map_or(f64::INFINITY, |(shortfall, _)| shortfall);
+        match (&self.band, points.last()) {
+            (Some((path, tolerance)), Some(&tip)) => {
+                arm.min(tolerance - polyline_distance(tip, path))
+            }
+            _ => arm,
+        }
+    }
+}
+
+/// Why the tool orientation cannot be held by linear couplings.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum CouplingError {
+    /// A custom chain's tool orientation is not a linear function of its joints.
+    #[error(
+        "the tool orientation of a custom chain is not a linear function of its joints \
+         (set `task.tool.hold = false` to free it between the ends)"
+    )]
+    NotLinear,
+    /// The quintic crate rejected a coupling.
+    #[error("quintic: {0}")]
+    Quintic(#[from] QuinticError),
+}
+
+/// The linear couplings that hold the task's tool orientation along the motion, with their
+/// offsets taken from `start` (rad): none when `tool.hold` is false; for the paper's
+/// pitch-yaw arm the pitch `q2 + q3 + q4` and the yaw `q5 - q1` (docs/ARCHITECTURE.md,
+/// "Units and frames": a fixed pitch and world yaw fix both sums).
+///
+/// # Errors
+/// [`CouplingError::NotLinear`] for a custom chain with the tool held;
+/// [`CouplingError::Quintic`] for a non-finite start.
+pub fn tool_couplings(
+    robot: &Robot,
+    tool: ToolSpec,
+    start: &[f64],
+) -> Result<Vec<LinearCoupling>, CouplingError> {
+    if !tool.hold {
+        return Ok(Vec::new());
+    }
+    if robot.pitch_yaw().is_none() {
+        return Err(CouplingError::NotLinear);
+    }
+    let pitch = [0.0, 1.0, 1.0, 1.0, 0.0];
+    let yaw = [-1.0, 0.0, 0.0, 0.0, 1.0];
+    [pitch, yaw]
+        .into_iter()
+        .map(|c| {
+            let coefficients = c.to_vec();
+            let offset = c.iter().zip(start).map(|(a, q)| a * q).sum();
+            Ok(LinearCoupling::new(coefficients, offset)?)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use apf_plan::{Cylinder, DistanceField};
+    use dh_kin::PitchYawTarget;
+
+    #[test]
+    fn clearance_is_the_worst_reading_against_the_requirement() {
+        let robot = Robot::from_spec(&crate::scenario::RobotSpec::paper()).unwrap();
+        let pole = Cylinder::new(DVec3::new(0.53, 0.10, 0.20), 0.01, 0.40).unwrap();
+        let fields: Vec<&dyn DistanceField> = vec![&pole];
+        let model = ArmModel::new(robot.chain(), &fields, 0.0, 0.002).unwrap();
+        let c = ArmClearance::new(&model);
+        let arm = robot.pitch_yaw().unwrap();
+        let q = arm
+            .ik(&PitchYawTarget::new(DVec3::new(0.59, 0.0, 0.15), 0.0, 0.0))
+            .unwrap()[0]
+            .q;
+        let direct = model.check(&q).unwrap().worst(0.002).unwrap().0;
+        assert_eq!(c.clearance(&q), direct);
+        // Independently: the tool point alone is farther than the arm's worst reading.
+        let tip = robot.tool_position(&q).unwrap();
+        assert!(pole.distance(tip) - 0.002 >= c.clearance(&q) - 1e-12);
+        assert_eq!(c.dof(), 5);
+    }
+
+    #[test]
+    fn paper_arm_couplings_hold_at_the_start_and_custom_chains_are_refused() {
+        let robot = Robot::from_spec(&crate::scenario::RobotSpec::paper()).unwrap();
+        let tool = ToolSpec {
+            pitch: 0.0,
+            yaw: 0.0,
+            constrain_approach: true,
+            hold: true,
+        };
+        let q = [0.3, -0.2, 0.9, -0.4, 0.1];
+        let couplings = tool_couplings(&robot, tool, &q).unwrap();
+        assert_eq!(couplings.len(), 2);
+        for c in &couplings {
+            assert!(c.residual(&q).abs() < 1e-15);
+        }
+        // q2 + q3 + q4 and q5 - q1 by hand.
+        assert!((couplings[0].offset - 0.3).abs() < 1e-15);
+        assert!((couplings[1].offset - (0.1 - 0.3)).abs() < 1e-15);
+        let free = ToolSpec {
+            hold: false,
+            ..tool
+        };
+        assert!(tool_couplings(&robot, free, &q).unwrap().is_empty());
+    }
+}
