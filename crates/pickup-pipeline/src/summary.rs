@@ -273,16 +273,28 @@ pub fn verdict(o: &Outcome) -> Verdict {
     let s = &o.scenario;
     let f = Format::new(s.units);
     let v = &o.verification;
-    let mut lines = vec![
-        baseline_line(o),
-        format!(
-            "verification at {} Hz ({} samples) and exact extrema: max |v|/vmax {}, max |a|/amax {}",
-            display::fixed(s.output.sample_rate, 0),
-            v.samples,
-            display::ratio(v.max_velocity_ratio()),
-            display::ratio(v.max_acceleration_ratio())
-        ),
-    ];
+    let mut lines = vec![baseline_line(o)];
+    lines.extend(o.timing.fallback.clone());
+    if matches!(
+        o.scenario.timing.motion,
+        crate::scenario::Motion::Optimal | crate::scenario::Motion::Smooth
+    ) && let (Some(a), Some(b)) = (o.joints.first(), o.joints.last())
+    {
+        let bound =
+            crate::timing::lower_bound(a, b, &o.robot.max_velocity, &o.robot.max_acceleration);
+        lines.push(format!(
+            "physical lower bound {} (the slowest joint's bang-bang rest-to-rest time): {} times it",
+            display::time(bound),
+            display::fixed(o.timing.total() / bound, 4)
+        ));
+    }
+    lines.extend([format!(
+        "verification at {} Hz ({} samples) and exact extrema: max |v|/vmax {}, max |a|/amax {}",
+        display::fixed(s.output.sample_rate, 0),
+        v.samples,
+        display::ratio(v.max_velocity_ratio()),
+        display::ratio(v.max_acceleration_ratio())
+    )]);
     match (v.tool, v.links) {
         (Some(t), Some(l)) => lines.push(format!(
             "tool clearance min {} (certified >= {}); arm clearance min {} (certified >= {})",

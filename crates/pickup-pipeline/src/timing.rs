@@ -545,6 +545,26 @@ pub fn optimal_path(
     Ok((spline_timing(spec, &spline, limits)?, spline))
 }
 
+/// The physical lower bound of any motion at rest at `from` and `to` (rad) under the
+/// velocity and acceleration limits (rad/s, rad/s²): the slowest joint's bang-bang time,
+/// `2 sqrt(d / a)` when it does not reach its velocity limit (`d <= v² / a`), `d / v + v / a`
+/// otherwise (s).
+#[must_use]
+pub fn lower_bound(from: &[f64], to: &[f64], velocity: &[f64], acceleration: &[f64]) -> f64 {
+    from.iter()
+        .zip(to)
+        .zip(velocity.iter().zip(acceleration))
+        .map(|((a, b), (&v, &acc))| {
+            let d = (b - a).abs();
+            if d <= v * v / acc {
+                2.0 * (d / acc).sqrt()
+            } else {
+                d / v + v / acc
+            }
+        })
+        .fold(0.0, f64::max)
+}
+
 /// Clearance (m) the optimiser asks of the sampled motion beyond the requirement, so that
 /// the verification's bound between samples (the arm's travel between samples, halved up to
 /// `verify::MAX_REFINE_DEPTH` times) can certify it.
@@ -620,6 +640,21 @@ mod tests {
         // A still joint goes to the bottom of the range.
         let still = cosine_ga::refine_on_grid(&oracle(0.0), &enc, 1.0).expect("valid");
         assert!(still.duration.abs() < 1e-12);
+    }
+
+    #[test]
+    fn lower_bound_is_the_bang_bang_time_of_the_slowest_joint() {
+        // Experiment 2's joint 3: 61.9 deg at 50 deg/s² (120 deg/s is not reached).
+        let (d, a, v) = (
+            61.9f64.to_radians(),
+            50f64.to_radians(),
+            120f64.to_radians(),
+        );
+        let t = lower_bound(&[0.0, 0.0], &[0.1, d], &[v, v], &[a, a]);
+        assert!((t - 2.0 * (61.9f64 / 50.0).sqrt()).abs() < 1e-12, "{t}");
+        // A long move cruises: d / v + v / a, checked by the triangle's area.
+        let long = lower_bound(&[0.0], &[10.0], &[1.0], &[1.0]);
+        assert!((long - 11.0).abs() < 1e-12);
     }
 
     #[test]

@@ -1019,7 +1019,8 @@ fn timing(t: &mut Reader<'_, '_>) -> TimingSpec {
     };
     let (method, baseline_segment_time) = (TimingMethod::CosineGa, DEFAULT_BASELINE_SEGMENT_S);
     let (fixed, linear) = (Adaptation::fixed_default(), Adaptation::linear_default());
-    let (motion, refine) = (Motion::RestToRest, true);
+    // The fastest motion that applies (issue 9): `optimal`, `smooth` where it cannot.
+    let (motion, refine) = (Motion::Optimal, true);
     let mut s = TimingSpec {
         method,
         baseline_segment_time,

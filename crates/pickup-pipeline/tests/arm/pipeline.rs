@@ -135,6 +135,9 @@ fn the_executed_tool_path_stays_within_the_path_tolerance_of_the_plan() {
     // axis with the tool pointing down: the self check rejects it.)
     let mut s = scene("[task]\nstart = [35, -25, 5]\ngoal = [35, 25, 5]\n");
     s.task.branch = BranchChoice::Auto;
+    // The tolerance binds rest-to-rest motion by default (`optimal`, the default motion,
+    // only where the file sets it).
+    s.timing.motion = pickup_pipeline::scenario::Motion::RestToRest;
     // Links as segments, as in the issue: the straight line is then clear for the arm.
     if let Some(robot) = s.robot.as_mut() {
         robot.link_radius = 0.0;

@@ -236,7 +236,7 @@ fn too_many_samples_names_the_key() {
     let file = scenario_file(
         "samples",
         &format!(
-            "{BASE}[task]\nstart = [59, 0, 15]\ngoal = [45, 20, 0]\n[timing]\nbits = 1\ntime_range = [0, 3000]\nrefine = false\n"
+            "{BASE}[task]\nstart = [59, 0, 15]\ngoal = [45, 20, 0]\n[timing]\nmotion = \"rest-to-rest\"\nbits = 1\ntime_range = [0, 3000]\nrefine = false\n"
         ),
     );
     let r = pickup(&["plan", &file]);
@@ -249,7 +249,7 @@ fn ga_without_a_feasible_duration_says_what_to_change() {
     let file = scenario_file(
         "range",
         &format!(
-            "{BASE}[task]\nstart = [59, 0, 15]\ngoal = [45, 20, 0]\n[timing]\ntime_range = [0, 0.5]\n"
+            "{BASE}[task]\nstart = [59, 0, 15]\ngoal = [45, 20, 0]\n[timing]\nmotion = \"rest-to-rest\"\ntime_range = [0, 0.5]\n"
         ),
     );
     let r = pickup(&["plan", &file]);

@@ -145,7 +145,10 @@ fn steer_too_long_for_rrt_is_reported_at_load() {
 
 #[test]
 fn too_many_samples_names_the_key_and_its_line() {
-    let file = scenario_file("rate", &format!("{BASE}[output]\nsample_rate = 100000\n"));
+    let file = scenario_file(
+        "rate",
+        &format!("{BASE}[timing]\nmotion = \"rest-to-rest\"\n[output]\nsample_rate = 100000\n"),
+    );
     let r = pickup(&["plan", &file]);
     assert_eq!(r.code, 2, "{}", r.stderr);
     assert!(
@@ -217,17 +220,17 @@ fn paper_with_motion(motion: &str) -> String {
 }
 
 #[test]
-fn optimal_motion_is_a_typed_error_until_implemented() {
+fn optimal_motion_plans_verified_and_prints_the_lower_bound() {
     let r = pickup(&[
         "plan",
         &scenario_file("optimal", &paper_with_motion("optimal")),
     ]);
-    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.stdout.contains("VERIFIED"), "{}", r.stdout);
     assert!(
-        r.stderr
-            .contains("`timing.motion = \"optimal\"` is not available yet"),
+        r.stdout.contains("physical lower bound 2.2255 s"),
         "{}",
-        r.stderr
+        r.stdout
     );
 }
 

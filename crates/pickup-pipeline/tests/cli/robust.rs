@@ -243,7 +243,7 @@ fn a_verification_failure_lists_each_violation_with_its_data() {
     let file = scenario_file(
         "fail-verify",
         &format!(
-            "{BASE}[task]\nstart = [59, 0, 15]\ngoal = [45, 20, 0]\n[[obstacles]]\nshape = \"box\"\ncenter = [20, 4, 30]\nhalf_extents = [3, 2, 10]\n"
+            "{BASE}[task]\nstart = [59, 0, 15]\ngoal = [45, 20, 0]\n[[obstacles]]\nshape = \"box\"\ncenter = [20, 4, 30]\nhalf_extents = [3, 2, 10]\n[timing]\nmotion = \"rest-to-rest\"\n"
         ),
     );
     let out = temp_dir("fail-verify-out").join("out");
@@ -299,7 +299,7 @@ fn a_timing_failure_names_segment_joint_and_range() {
     let file = scenario_file(
         "fail-timing",
         &format!(
-            "{BASE}[task]\nstart = [59, 0, 15]\ngoal = [45, 20, 0]\n[timing]\ntime_range = [0, 0.5]\n"
+            "{BASE}[task]\nstart = [59, 0, 15]\ngoal = [45, 20, 0]\n[timing]\nmotion = \"rest-to-rest\"\ntime_range = [0, 0.5]\n"
         ),
     );
     let r = pickup(&["plan", &file, "--json"]);

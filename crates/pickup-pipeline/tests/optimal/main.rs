@@ -1,0 +1,239 @@
+//! `timing.motion = "optimal"` measured, not asserted against a stored number: experiment 2
+//! verified within the goal of issue 9 (<= 2.30 s), the tool orientation held at every
+//! output sample (re-checked here with FK), the tool point clear of the pole by this file's
+//! own distance, experiment 3 reported, and `quintic::optimal` never slower than
+//! `quintic::smooth` on a seeded set of scenes.
+
+use std::path::PathBuf;
+
+use glam::DVec3;
+use pickup_pipeline::run::{Outcome, plan};
+use pickup_pipeline::scenario::{Motion, Obstacle, load};
+use quintic::{ConfigConstraint, Limits, OptimalOptions, Spline, SplineOptions};
+use rand_chacha::ChaCha8Rng;
+use rand_core::{RngCore, SeedableRng};
+
+/// Issue 9's goal for experiment 2 (s): ahead of Drake's 2.307 s.
+const EXP2_GOAL_S: f64 = 2.30;
+/// Experiment 2's physical lower bound (s): joint 3, 61.9 deg at 50 deg/s² (rounded down).
+const EXP2_LOWER_BOUND_S: f64 = 2.2254;
+/// Largest change of the tool frame's rotation matrix entries along the motion (FK
+/// rounding only: the couplings are kept exactly).
+const ORIENTATION_TOL: f64 = 1e-9;
+/// Largest |z| deviation of the approach axis from straight down (FK rounding).
+const VERTICAL_TOL: f64 = 1e-9;
+
+fn scenario_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../scenarios/paper/{name}"))
+}
+
+fn plan_with(name: &str, motion: Motion) -> Outcome {
+    let mut s = load(&scenario_path(name)).expect("scenario loads");
+    s.timing.motion = motion;
+    plan(&s).expect("plans")
+}
+
+/// The tool's tilt from vertical (the approach axis, the column of the tool frame nearest
+/// the world z axis at the start) is the same at every sample; with pitch 0 the whole tool
+/// frame's rotation is the start's (theta5 = theta1 keeps the yaw in the world) and the
+/// approach axis points straight down.
+fn assert_orientation_held(o: &Outcome) {
+    let chain = o.robot.chain();
+    let samples = o.trajectory.sample(o.scenario.output.sample_rate).unwrap();
+    let first = chain.fk(&samples[0].position).unwrap().matrix3;
+    let cols = |r: glam::DMat3| [r.x_axis, r.y_axis, r.z_axis];
+    let axis = (0..3)
+        .max_by(|&a, &b| cols(first)[a].z.abs().total_cmp(&cols(first)[b].z.abs()))
+        .unwrap();
+    let tilt = cols(first)[axis].z;
+    let vertical = o.scenario.task.tool.pitch == 0.0;
+    for s in &samples {
+        let r = chain.fk(&s.position).unwrap().matrix3;
+        let z = cols(r)[axis].z;
+        assert!(
+            (z - tilt).abs() <= ORIENTATION_TOL,
+            "t = {}: tilt {z} vs {tilt}",
+            s.t
+        );
+        if vertical {
+            let diff = (r - first)
+                .to_cols_array()
+                .iter()
+                .fold(0.0f64, |m, x| m.max(x.abs()));
+            assert!(
+                diff <= ORIENTATION_TOL,
+                "t = {}: rotation moved by {diff}",
+                s.t
+            );
+        }
+    }
+    if vertical {
+        assert!((tilt.abs() - 1.0).abs() <= VERTICAL_TOL, "{tilt}");
+    }
+}
+
+/// The tool point's distance to every cylinder of the scene at every sample (written out
+/// here, not arm.rs), required >= the scenario's clearance.
+fn assert_tool_clear(o: &Outcome) {
+    let samples = o.trajectory.sample(o.scenario.output.sample_rate).unwrap();
+    for s in &samples {
+        let p: DVec3 = o.robot.tool_position(&s.position).unwrap();
+        for ob in &o.scenario.obstacles {
+            if let Obstacle::Cylinder {
+                center,
+                radius,
+                height,
+            } = *ob
+            {
+                let radial = (p - center).truncate().length() - radius;
+                let axial = (p.z - center.z).abs() - 0.5 * height;
+                let d = if radial > 0.0 && axial > 0.0 {
+                    radial.hypot(axial)
+                } else {
+                    radial.max(axial)
+                };
+                assert!(d >= o.scenario.planner.clearance, "t = {}: {d} m", s.t);
+            }
+        }
+    }
+}
+
+#[test]
+fn experiment_2_optimal_is_verified_within_the_goal_with_the_tool_vertical() {
+    let started = std::time::Instant::now();
+    let o = plan_with("general-obstacle.toml", Motion::Optimal);
+    let elapsed = started.elapsed();
+    let total = o.trajectory.total_duration();
+    eprintln!(
+        "experiment 2 optimal: {total:.4} s ({:.4} x the lower bound), {} knots, {:?}, plan {elapsed:?}",
+        total / EXP2_LOWER_BOUND_S,
+        o.joints.len(),
+        o.timing.spline
+    );
+    assert!(o.verified(), "{:?}", o.verification);
+    assert!(o.timing.fallback.is_none(), "{:?}", o.timing.fallback);
+    assert!(total <= EXP2_GOAL_S, "{total} s");
+    assert!(total >= EXP2_LOWER_BOUND_S, "{total} s beats physics");
+    // The ends are the task's.
+    let start = o.robot.tool_position(&o.joints[0]).unwrap();
+    let goal = o.robot.tool_position(o.joints.last().unwrap()).unwrap();
+    assert!((start - o.scenario.task.start).length() < 1e-9);
+    assert!((goal - o.scenario.task.goal).length() < 1e-9);
+    assert_orientation_held(&o);
+    assert_tool_clear(&o);
+    // Never slower than smooth through the planner's path.
+    let smooth = plan_with("general-obstacle.toml", Motion::Smooth);
+    assert!(total <= smooth.trajectory.total_duration());
+}
+
+#[test]
+fn experiment_3_optimal_is_verified_and_not_slower_than_smooth() {
+    let o = plan_with("local-minimum.toml", Motion::Optimal);
+    let smooth = plan_with("local-minimum.toml", Motion::Smooth);
+    let (a, b) = (
+        o.trajectory.total_duration(),
+        smooth.trajectory.total_duration(),
+    );
+    eprintln!(
+        "experiment 3: optimal {a:.4} s, smooth {b:.4} s, fallback {:?}",
+        o.timing.fallback
+    );
+    assert!(o.verified(), "{:?}", o.verification);
+    assert!(a <= b, "{a} vs {b}");
+    assert_orientation_held(&o);
+}
+
+/// A disc of radius `r` around `c` in the plane of joints 0 and 1.
+struct Disc {
+    c: [f64; 2],
+    r: f64,
+}
+
+impl ConfigConstraint for Disc {
+    fn dof(&self) -> usize {
+        2
+    }
+
+    fn clearance(&self, q: &[f64]) -> f64 {
+        (q[0] - self.c[0]).hypot(q[1] - self.c[1]) - self.r
+    }
+}
+
+/// Samples per piece of this file's clearance certificate.
+const DISC_SAMPLES: usize = 1000;
+/// Margin asked of the optimiser (rad): above the certificate's bound between samples.
+const DISC_MARGIN: f64 = 2e-3;
+
+/// Clear at every sample by half the largest joint-space step between samples.
+fn disc_clear(s: &Spline, disc: &Disc, vmax: f64) -> bool {
+    s.trajectory().segments().iter().all(|seg| {
+        let dt = seg.duration() / DISC_SAMPLES as f64;
+        let bound = 0.5 * vmax * std::f64::consts::SQRT_2 * dt;
+        (0..=DISC_SAMPLES).all(|k| {
+            let q: Vec<f64> = seg
+                .joints()
+                .iter()
+                .map(|p| p.position(dt * k as f64))
+                .collect();
+            disc.clearance(&q) >= bound
+        })
+    })
+}
+
+fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
+    lo + (hi - lo) * (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+}
+
+#[test]
+fn optimal_is_never_slower_than_smooth_on_a_seeded_set_of_scenes() {
+    let limits = vec![Limits::new(2.0, 1.0).unwrap(); 2];
+    let options = OptimalOptions {
+        clearance_margin: DISC_MARGIN,
+        max_total_iterations: 200,
+        ..OptimalOptions::default()
+    };
+    let mut compared = 0;
+    for seed in 0..6u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let n = 3 + (rng.next_u64() % 3) as usize;
+        let points: Vec<Vec<f64>> = (0..n)
+            .map(|k| {
+                let x = k as f64 / (n - 1) as f64;
+                vec![
+                    x,
+                    0.3 * (std::f64::consts::PI * x).sin() + uniform(&mut rng, -0.05, 0.05),
+                ]
+            })
+            .collect();
+        let disc = Disc {
+            c: [uniform(&mut rng, 0.3, 0.7), uniform(&mut rng, -0.3, -0.15)],
+            r: uniform(&mut rng, 0.05, 0.1),
+        };
+        let smooth = quintic::smooth(&points, &limits, &SplineOptions::default()).unwrap();
+        let mut certify = |s: &Spline| disc_clear(s, &disc, 2.0);
+        let Ok(opt) = quintic::optimal(&points, &limits, &disc, &[], &options, &mut certify) else {
+            continue;
+        };
+        assert!(disc_clear(&opt, &disc, 2.0), "seed {seed}: not clear");
+        assert!(opt.report().limit_ratio <= 1.0);
+        if disc_clear(&smooth, &disc, 2.0) {
+            compared += 1;
+            assert!(
+                opt.total_duration() <= smooth.total_duration(),
+                "seed {seed}: optimal {} vs smooth {}",
+                opt.total_duration(),
+                smooth.total_duration()
+            );
+        }
+        eprintln!(
+            "seed {seed}: {n} points, smooth {:.4} s, optimal {:.4} s ({} knots)",
+            smooth.total_duration(),
+            opt.total_duration(),
+            opt.waypoints().len()
+        );
+    }
+    assert!(
+        compared >= 3,
+        "only {compared} scenes where smooth is clear"
+    );
+}
