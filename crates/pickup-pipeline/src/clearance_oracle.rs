@@ -15,9 +15,10 @@
 use std::cell::RefCell;
 
 use glam::DVec3;
+use quintic::spline::GRADIENT_STEP;
 use quintic::{ConfigConstraint, LinearCoupling, QuinticError};
 
-use crate::arm::ArmModel;
+use crate::arm::{ArmModel, Contact};
 use crate::robot::Robot;
 use crate::scenario::ToolSpec;
 
@@ -94,11 +95,64 @@ impl ConfigConstraint for ArmClearance<'_> {
             .check_points(&points)
             .worst(self.model.clearance())
             .map_or(f64::INFINITY, |(shortfall, _)| shortfall);
-        match (&self.band, points.last()) {
-            (Some((path, tolerance)), Some(&tip)) => {
-                arm.min(tolerance - polyline_distance(tip, path))
+        arm.min(self.band_reading(&points))
+    }
+
+    /// Central differences of the active reading only: where the worst reading is an
+    /// obstacle against one arm piece, the reading of that piece alone (one capsule instead
+    /// of the whole arm, the same value near `q`); otherwise the whole clearance.
+    fn gradient(&self, q: &[f64], out: &mut [f64]) {
+        let piece = {
+            let mut points = self.points.borrow_mut();
+            if self.model.points_into(q, &mut points).is_err() {
+                out.iter_mut().for_each(|o| *o = 0.0);
+                return;
             }
-            _ => arm,
+            let worst = self
+                .model
+                .check_points(&points)
+                .worst(self.model.clearance());
+            match worst {
+                Some((value, r)) if value <= self.band_reading(&points) => match r.contact {
+                    Contact::Obstacle { piece: Some(k), .. } => Some(k),
+                    _ => None,
+                },
+                _ => None,
+            }
+        };
+        let reading = |x: &[f64]| -> f64 {
+            let Some(k) = piece else {
+                return self.clearance(x);
+            };
+            let mut points = self.points.borrow_mut();
+            if self.model.points_into(x, &mut points).is_err() {
+                return f64::NEG_INFINITY;
+            }
+            points
+                .get(k..k + 2)
+                .and_then(|capsule| self.model.obstacle_reading(capsule))
+                .map_or(f64::INFINITY, |r| r.value - self.model.clearance())
+        };
+        let mut x = q.to_vec();
+        for (j, o) in out.iter_mut().enumerate() {
+            let step = GRADIENT_STEP * q[j].abs().max(1.0);
+            x[j] = q[j] + step;
+            let up = reading(&x);
+            x[j] = q[j] - step;
+            let down = reading(&x);
+            x[j] = q[j];
+            *o = (up - down) / (2.0 * step);
+        }
+    }
+}
+
+impl ArmClearance<'_> {
+    /// The path band's reading of the arm polyline `points` (m): `tolerance` minus the
+    /// tool point's distance from the path; `+inf` without a band.
+    fn band_reading(&self, points: &[DVec3]) -> f64 {
+        match (&self.band, points.last()) {
+            (Some((path, tolerance)), Some(&tip)) => tolerance - polyline_distance(tip, path),
+            _ => f64::INFINITY,
         }
     }
 }
@@ -173,6 +227,46 @@ mod tests {
         let tip = robot.tool_position(&q).unwrap();
         assert!(pole.distance(tip) - 0.002 >= c.clearance(&q) - 1e-12);
         assert_eq!(c.dof(), 5);
+    }
+
+    #[test]
+    fn the_active_piece_gradient_matches_central_differences_of_the_whole_clearance() {
+        let robot = Robot::from_spec(&crate::scenario::RobotSpec::paper()).unwrap();
+        let pole = Cylinder::new(DVec3::new(0.53, 0.10, 0.20), 0.01, 0.40).unwrap();
+        let fields: Vec<&dyn DistanceField> = vec![&pole];
+        let model = ArmModel::new(robot.chain(), &fields, 0.0, 0.0).unwrap();
+        let c = ArmClearance::new(&model);
+        let arm = robot.pitch_yaw().unwrap();
+        let q = arm
+            .ik(&PitchYawTarget::new(
+                DVec3::new(0.53, 0.085, 0.10),
+                0.0,
+                0.0,
+            ))
+            .unwrap()[0]
+            .q;
+        // The pole is the worst reading, against a moving piece.
+        let worst = model.check(&q).unwrap().worst(0.0).unwrap();
+        assert!(
+            matches!(worst.1.contact, Contact::Obstacle { piece: Some(_), .. }),
+            "{worst:?}"
+        );
+        let mut fast = [0.0; 5];
+        c.gradient(&q, &mut fast);
+        // Independently: central differences of the whole clearance, written out here.
+        for j in 0..5 {
+            let h = 1e-6;
+            let (mut up, mut down) = (q, q);
+            up[j] += h;
+            down[j] -= h;
+            let fd = (c.clearance(&up) - c.clearance(&down)) / (2.0 * h);
+            assert!(
+                (fast[j] - fd).abs() <= 1e-6 * (1.0 + fd.abs()),
+                "joint {j}: {} vs {fd}",
+                fast[j]
+            );
+        }
+        assert!(fast.iter().any(|g| g.abs() > 1e-3), "{fast:?}");
     }
 
     #[test]

@@ -83,8 +83,8 @@ mod free_knots;
 mod subproblem;
 
 pub use free_knots::{
-    ConfigConstraint, GRADIENT_STEP, LinearCoupling, MAX_BEND_ROUNDS, MAX_CLEARANCE_SAMPLES,
-    MAX_FREE_KNOTS, MAX_MINIMA_PER_PIECE, OptimalOptions, optimal,
+    ConfigConstraint, GRADIENT_STEP, LinearCoupling, MAX_BEND_ROUNDS, MAX_CERTIFY_RETRIES,
+    MAX_CLEARANCE_SAMPLES, MAX_FREE_KNOTS, MAX_MINIMA_PER_PIECE, OptimalOptions, optimal,
 };
 
 use std::time::{Duration, Instant};

@@ -147,7 +147,7 @@ fn steer_too_long_for_rrt_is_reported_at_load() {
 fn too_many_samples_names_the_key_and_its_line() {
     let file = scenario_file(
         "rate",
-        &format!("{BASE}[timing]\nmotion = \"rest-to-rest\"\n[output]\nsample_rate = 100000\n"),
+        &format!("{BASE}[output]\nsample_rate = 100000\n[timing]\nmotion = \"rest-to-rest\"\n"),
     );
     let r = pickup(&["plan", &file]);
     assert_eq!(r.code, 2, "{}", r.stderr);

@@ -196,6 +196,10 @@ const BEND_OVERSHOOT: f64 = 1.5;
 /// candidate asks for: room for the clearance between the linearisation phases.
 const ROW_MARGIN_FACTOR: f64 = 2.0;
 
+/// Times one stage's programme runs again from its latest certified step after the caller
+/// refused its last one.
+pub const MAX_CERTIFY_RETRIES: usize = 3;
+
 /// Most local minima of the sampled clearance per piece added as linearisation phases.
 pub const MAX_MINIMA_PER_PIECE: usize = 4;
 
@@ -312,27 +316,71 @@ fn piece_clearances(
     constraint: &dyn ConfigConstraint,
     samples: usize,
 ) -> Result<Vec<(f64, f64)>, QuinticError> {
+    Ok(profile(it, constraint, samples)?
+        .iter()
+        .zip(&it.h)
+        .map(|(values, &h)| {
+            values
+                .iter()
+                .enumerate()
+                .fold((f64::INFINITY, 0.0), |w, (k, &c)| {
+                    if c < w.0 {
+                        (c, h * k as f64 / samples as f64)
+                    } else {
+                        w
+                    }
+                })
+        })
+        .collect())
+}
+
+/// Per piece, the clearance at `samples + 1` equally spaced phases (NaN as `-inf`).
+fn profile(
+    it: &Iterate,
+    constraint: &dyn ConfigConstraint,
+    samples: usize,
+) -> Result<Vec<Vec<f64>>, QuinticError> {
     let dof = it.dof;
     let mut q = vec![0.0; dof];
-    let mut out = Vec::with_capacity(it.h.len());
-    for i in 0..it.h.len() {
-        let pieces: Vec<_> = (0..dof)
-            .map(|j| it.quintic(i, j))
-            .collect::<Result<_, _>>()?;
-        let mut worst = (f64::INFINITY, 0.0);
-        for k in 0..=samples {
-            let t = it.h[i] * k as f64 / samples as f64;
-            for (qj, piece) in q.iter_mut().zip(&pieces) {
-                *qj = piece.position(t);
-            }
-            let c = constraint.clearance(&q);
-            if c.is_nan() || c < worst.0 {
-                worst = (if c.is_nan() { f64::NEG_INFINITY } else { c }, t);
-            }
-        }
-        out.push(worst);
-    }
-    Ok(out)
+    (0..it.h.len())
+        .map(|i| {
+            let pieces: Vec<_> = (0..dof)
+                .map(|j| it.quintic(i, j))
+                .collect::<Result<_, _>>()?;
+            Ok((0..=samples)
+                .map(|k| {
+                    let t = it.h[i] * k as f64 / samples as f64;
+                    for (qj, piece) in q.iter_mut().zip(&pieces) {
+                        *qj = piece.position(t);
+                    }
+                    let c = constraint.clearance(&q);
+                    if c.is_nan() { f64::NEG_INFINITY } else { c }
+                })
+                .collect())
+        })
+        .collect()
+}
+
+/// Per piece of a [`profile`], the phases of its local minima (at most
+/// [`MAX_MINIMA_PER_PIECE`], lowest first): the linearisation there holds the dips between
+/// the fixed phases.
+fn minima_of(profile: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    profile
+        .iter()
+        .map(|values| {
+            let samples = values.len().saturating_sub(1);
+            let mut minima: Vec<(f64, f64)> = (1..samples)
+                .filter(|&k| values[k] <= values[k - 1] && values[k] < values[k + 1])
+                .map(|k| (values[k], k as f64 / samples as f64))
+                .collect();
+            minima.sort_by(|a, b| a.0.total_cmp(&b.0));
+            minima
+                .into_iter()
+                .take(MAX_MINIMA_PER_PIECE)
+                .map(|m| m.1)
+                .collect()
+        })
+        .collect()
 }
 
 /// The spline of an iterate whose knots may have moved (the knots are its waypoints).
@@ -475,21 +523,37 @@ impl Run<'_, '_> {
         self.deadline.is_some_and(|d| Instant::now() >= d)
     }
 
-    /// Time-scales `it` to its limits and accepts it when the sampled clearance clears the
-    /// margin and `certify` passes (tightening the margin when only `certify` fails).
-    fn accept(&mut self, it: &Iterate) -> Option<Iterate> {
+    /// Time-scales `it` to its limits and keeps it when its sampled clearance clears the
+    /// margin (provisional: not certified by the caller yet).
+    fn sampled(&self, it: &Iterate) -> Option<Iterate> {
+        self.sampled_with_minima(it).map(|(next, _)| next)
+    }
+
+    /// [`Run::sampled`] with the local minima of the candidate's sampled clearance
+    /// ([`minima_of`]), for the next subproblem.
+    fn sampled_with_minima(&self, it: &Iterate) -> Option<(Iterate, Vec<Vec<f64>>)> {
         let next = it.certified(self.limits)?;
-        let (c, _) = sampled_clearance(&next, self.constraint, self.options.check_samples).ok()?;
-        if c < self.margin {
-            return None;
-        }
-        let spline = spline_of(&next, self.limits, self.report).ok()?;
-        if (self.certify)(&spline) {
-            Some(next)
-        } else {
+        let values = profile(&next, self.constraint, self.options.check_samples).ok()?;
+        let c = values
+            .iter()
+            .flatten()
+            .fold(f64::INFINITY, |m, &c| m.min(c));
+        (c >= self.margin).then(|| (next, minima_of(&values)))
+    }
+
+    /// Whether the caller's `certify` accepts `it` (tightening the margin when not).
+    fn certifies(&mut self, it: &Iterate) -> bool {
+        let ok = spline_of(it, self.limits, self.report).is_ok_and(|s| (self.certify)(&s));
+        if !ok {
             self.margin *= self.options.margin_growth;
-            None
         }
+        ok
+    }
+
+    /// [`Run::sampled`], then [`Run::certifies`].
+    fn accept(&mut self, it: &Iterate) -> Option<Iterate> {
+        let next = self.sampled(it)?;
+        self.certifies(&next).then_some(next)
     }
 
     /// The couplings' residual of every knot of `it` within the tolerance (positions with
@@ -563,12 +627,48 @@ impl Run<'_, '_> {
         None
     }
 
-    /// The sequential convex programme from the certified `current` (see
-    /// [`super::smooth`]), at most `budget` subproblems; the best certified iterate.
-    fn descend(&mut self, mut current: Iterate, budget: usize) -> Iterate {
+    /// The sequential convex programme from the certified `start`: its steps are kept on
+    /// the sampled check ([`Run::sampled`]); at the end the caller certifies the last one
+    /// and, if it refuses, earlier ones (the last but 1, 2, 4, ... back to `start`), the
+    /// margin tightened; from the latest certified one the programme runs again with the
+    /// tighter margin, at most [`MAX_CERTIFY_RETRIES`] times. The certified result.
+    fn descend(&mut self, start: Iterate) -> Iterate {
+        let mut certified = start;
+        for _ in 0..=MAX_CERTIFY_RETRIES {
+            let budget = self.iterations_left();
+            let history = self.steps(certified.clone(), budget);
+            let Some(last) = history.len().checked_sub(1) else {
+                return certified;
+            };
+            let mut back = 0;
+            loop {
+                let index = last.saturating_sub(back);
+                if self.certifies(&history[index]) {
+                    certified = history[index].clone();
+                    if index == last {
+                        return certified;
+                    }
+                    break;
+                }
+                if index == 0 {
+                    break;
+                }
+                back = (2 * back).max(1);
+            }
+            if self.iterations_left() == 0 || self.out_of_time() {
+                break;
+            }
+        }
+        certified
+    }
+
+    /// The programme's accepted steps from `current` (certified by the sampled check and
+    /// the exact extrema only), at most `budget` subproblems, in order.
+    fn steps(&mut self, mut current: Iterate, budget: usize) -> Vec<Iterate> {
+        let mut history = Vec::new();
         let (m, dof) = (current.h.len(), current.dof);
         if m == 1 {
-            return current;
+            return history;
         }
         let opts = self.options.spline;
         let layout = subproblem::Layout {
@@ -595,6 +695,9 @@ impl Run<'_, '_> {
                 mean.max(MIN_POSITION_SCALE * l.velocity * total / m as f64)
             })
             .collect();
+        let mut minima = profile(&current, self.constraint, self.options.check_samples)
+            .map(|values| minima_of(&values))
+            .unwrap_or_default();
         let mut rho = opts.initial_trust_radius;
         for _ in 0..budget.min(opts.max_iterations) {
             if self.out_of_time() {
@@ -610,7 +713,7 @@ impl Run<'_, '_> {
                 constraint: self.constraint,
                 couplings: self.couplings,
                 phases: phases.clone(),
-                piece_phases: self.local_minima(&current),
+                piece_phases: minima.clone(),
                 position_scale: position_scale.clone(),
                 margin: self.margin * ROW_MARGIN_FACTOR,
             };
@@ -637,62 +740,25 @@ impl Run<'_, '_> {
                 if trial
                     .certified(self.limits)
                     .is_some_and(|t| t.total() < before)
-                    && let Some(next) = self.accept(&trial)
+                    && let Some(next) = self.sampled_with_minima(&trial)
                 {
                     accepted = Some(next);
                     break;
                 }
             }
             match accepted {
-                Some(next) => {
+                Some((next, next_minima)) => {
+                    minima = next_minima;
                     let ratio = (before - next.total()) / before / step.predicted;
                     rho = super::next_trust_radius(rho, ratio);
                     current = next;
+                    history.push(current.clone());
                     self.report.accepted_steps += 1;
                 }
                 None => rho *= super::REJECT_FACTOR,
             }
         }
-        current
-    }
-
-    /// Per piece of `it`, the phases where its clearance sampled at
-    /// [`OptimalOptions::check_samples`] has a local minimum (at most
-    /// [`MAX_MINIMA_PER_PIECE`], lowest first): the linearisation there holds the dips
-    /// between the fixed phases.
-    fn local_minima(&self, it: &Iterate) -> Vec<Vec<f64>> {
-        let samples = self.options.check_samples;
-        let dof = it.dof;
-        let mut q = vec![0.0; dof];
-        (0..it.h.len())
-            .map(|i| {
-                let Ok(pieces) = (0..dof)
-                    .map(|j| it.quintic(i, j))
-                    .collect::<Result<Vec<_>, _>>()
-                else {
-                    return Vec::new();
-                };
-                let values: Vec<f64> = (0..=samples)
-                    .map(|k| {
-                        let t = it.h[i] * k as f64 / samples as f64;
-                        for (qj, p) in q.iter_mut().zip(&pieces) {
-                            *qj = p.position(t);
-                        }
-                        self.constraint.clearance(&q)
-                    })
-                    .collect();
-                let mut minima: Vec<(f64, f64)> = (1..samples)
-                    .filter(|&k| values[k] <= values[k - 1] && values[k] < values[k + 1])
-                    .map(|k| (values[k], k as f64 / samples as f64))
-                    .collect();
-                minima.sort_by(|a, b| a.0.total_cmp(&b.0));
-                minima
-                    .into_iter()
-                    .take(MAX_MINIMA_PER_PIECE)
-                    .map(|m| m.1)
-                    .collect()
-            })
-            .collect()
+        history
     }
 
     fn iterations_left(&self) -> usize {
@@ -837,8 +903,7 @@ pub fn optimal(
     }
     let mut stage_best: Option<Iterate> = None;
     for start in starts {
-        let budget = run.iterations_left();
-        let out = run.descend(start, budget);
+        let out = run.descend(start);
         if stage_best.as_ref().is_none_or(|b| out.total() < b.total()) {
             stage_best = Some(out);
         }
@@ -855,8 +920,7 @@ pub fn optimal(
         else {
             break;
         };
-        let budget = run.iterations_left();
-        let next = run.descend(split, budget);
+        let next = run.descend(split);
         // More knots only where they pay.
         let gain = (current.total() - next.total()) / current.total();
         if gain < options.knot_gain {
