@@ -222,7 +222,8 @@ mod tests {
             .unwrap()[0]
             .q;
         let direct = model.check(&q).unwrap().worst(0.002).unwrap().0;
-        assert_eq!(c.clearance(&q), direct);
+        // The same computation: bit-identical.
+        assert_eq!(c.clearance(&q).to_bits(), direct.to_bits());
         // Independently: the tool point alone is farther than the arm's worst reading.
         let tip = robot.tool_position(&q).unwrap();
         assert!(pole.distance(tip) - 0.002 >= c.clearance(&q) - 1e-12);
