@@ -224,6 +224,9 @@ pub enum SeedKind {
     ViaHeuristic,
     /// The fixed-knot optimum of [`smooth`] (free-knot optimisation only).
     FixedKnots,
+    /// The straight joint line from the first to the last waypoint, bent clear of the
+    /// constraint (free-knot optimisation only, where the waypoints' motion is not clear).
+    BentLine,
 }
 
 /// Why the optimisation stopped.

@@ -155,13 +155,47 @@ fn couplings_hold_along_the_whole_motion() {
 }
 
 #[test]
+fn a_straight_line_through_the_obstacle_is_bent_clear() {
+    let lim = limits(2);
+    // 2.5 cm off the disc's centre at its middle (exactly through the centre the
+    // clearance's gradient points along the line, and bending has no side to push to).
+    let through = vec![vec![0.0, 0.0], vec![1.0, 0.05]];
+    let mut certify = |s: &Spline| certified_clear(s, &DISC, 2.0);
+    let options = OptimalOptions {
+        clearance_margin: MARGIN,
+        ..OptimalOptions::default()
+    };
+    let s = quintic::optimal(&through, &lim, &DISC, &[], &options, &mut certify).unwrap();
+    assert_eq!(s.report().seed, quintic::SeedKind::BentLine);
+    assert!(certified_clear(&s, &DISC, 2.0));
+    assert!(s.report().limit_ratio <= 1.0);
+    // It goes around: some sample leaves the line by more than the disc's radius.
+    let off = s
+        .trajectory()
+        .sample(100.0)
+        .unwrap()
+        .iter()
+        .map(|x| x.position[1].abs())
+        .fold(0.0, f64::max);
+    assert!(off > DISC.radius, "{off}");
+    // Never faster than physics: joint 0 moves 1 rad at 1 rad/s², bang-bang 2 s.
+    assert!(s.total_duration() >= 2.0, "{}", s.total_duration());
+    eprintln!(
+        "bent straight line {:.4} s, {:?}",
+        s.total_duration(),
+        s.report()
+    );
+}
+
+#[test]
 fn a_seed_through_the_obstacle_or_a_broken_coupling_is_an_error() {
     let lim = limits(2);
-    let through = vec![vec![0.0, 0.0], vec![1.0, 0.0]];
+    // The start inside the disc: nothing can clear.
+    let inside = vec![vec![0.5, 0.0], vec![1.0, 0.0]];
     let mut yes = |_: &Spline| true;
     assert!(matches!(
         quintic::optimal(
-            &through,
+            &inside,
             &lim,
             &DISC,
             &[],

@@ -24,7 +24,8 @@
 //! # Seeds and knots
 //!
 //! Every seed is certified like a step (limits, sampled clearance, `certify`):
-//! 1. rest-to-rest through the waypoints (keeps every coupling; must be feasible);
+//! 1. rest-to-rest through the waypoints (keeps every coupling; where it is not clear,
+//!    the bent straight line (3.) is the only seed, and neither clearing is an error);
 //! 2. the fixed-knot optimum of [`super::smooth`] through the waypoints, its knot velocities
 //!    and accelerations projected onto the couplings' null space and time-scaled;
 //! 3. the straight joint line from the first to the last waypoint (one rest-to-rest piece
@@ -779,8 +780,9 @@ impl Run<'_, '_> {
 /// As [`super::smooth`]; [`QuinticError::LengthMismatch`] when the constraint or a coupling
 /// has another number of joints; [`QuinticError::CouplingViolated`] when a waypoint breaks a
 /// coupling by more than [`OptimalOptions::coupling_tolerance`];
-/// [`QuinticError::SeedInfeasible`] when the rest-to-rest seed has a sampled clearance
-/// below the margin or `certify` rejects it.
+/// [`QuinticError::SeedInfeasible`] when neither the rest-to-rest motion through the
+/// waypoints nor the bent straight line clears the margin and passes `certify` (the
+/// clearance and time reported are the former's).
 pub fn optimal(
     waypoints: &[Vec<f64>],
     limits: &[Limits],
@@ -841,16 +843,29 @@ pub fn optimal(
         },
     };
     let (clearance, time) = sampled_clearance(&rest, constraint, options.check_samples)?;
-    let Some(rest) = (clearance >= run.margin)
+    let rest_ok = (clearance >= run.margin)
         .then(|| run.accept(&rest))
-        .flatten()
-    else {
-        return Err(QuinticError::SeedInfeasible { clearance, time });
+        .flatten();
+    let mut best = match &rest_ok {
+        Some(r) => r.clone(),
+        // Through the waypoints the motion is not clear: the straight line bent is the
+        // only seed left.
+        None => {
+            let Some(line) = run
+                .bent_line(&rest, options.initial_knots)
+                .filter(|l| run.keeps_couplings(l))
+                .and_then(|l| run.accept(&l))
+            else {
+                return Err(QuinticError::SeedInfeasible { clearance, time });
+            };
+            run.report.seed = SeedKind::BentLine;
+            line
+        }
     };
-    let mut best = rest.clone();
     // The fixed-knot optimum, its velocities and accelerations projected onto the
     // couplings (positions keep them already).
     if distinct.len() > 2
+        && let Some(rest) = &rest_ok
         && let Ok(fixed) = super::smooth(&distinct, limits, &options.spline)
     {
         let null = NullSpace::new(couplings);
@@ -891,7 +906,8 @@ pub fn optimal(
     {
         starts.push(coarse);
     }
-    if let Some(line) = run.bent_line(&rest, knots)
+    if rest_ok.is_some()
+        && let Some(line) = run.bent_line(&rest, knots)
         && run.keeps_couplings(&line)
         && let Some(line) = run.accept(&line)
     {
