@@ -80,9 +80,12 @@ fn a_tall_pole_between_base_and_path_is_avoided_by_the_whole_arm() {
 fn a_sphere_at_elbow_height_is_avoided_by_the_whole_arm() {
     // The elbow of the straight path's middle configuration is at about (31, 0, 35) cm:
     // wrist 10 cm below the shoulder and 30 cm out, upper arm 19 degrees up.
-    let s = scene(
+    let mut s = scene(
         "[task]\nstart = [35, -15, 5]\ngoal = [35, 15, 5]\n[[obstacles]]\nshape = \"sphere\"\ncenter = [31, 0, 35]\nradius = 3\n[planner]\nmode = \"spatial\"\nstep = 2\n",
     );
+    // Rest-to-rest follows the tool-only path's joint line into the sphere; `optimal` (the
+    // default) bends its own motion clear without replanning.
+    s.timing.motion = pickup_pipeline::scenario::Motion::RestToRest;
     assert!(tool_line_clearance(&s) > 0.2);
     let o = run::plan(&s).expect("plan");
     assert!(
