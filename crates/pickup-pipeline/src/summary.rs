@@ -339,6 +339,8 @@ pub fn verdict(o: &Outcome) -> Verdict {
             display::ratio(v.max_acceleration_ratio())
         ),
     ];
+    // Where `optimal` could not apply, the console says why (the motion ran as `smooth`).
+    lines.splice(1..1, o.timing.fallback.clone());
     match (v.tool, v.links) {
         (Some(t), Some(l)) => lines.push(format!(
             "tool clearance min {} (certified >= {}); arm clearance min {} (certified >= {})",

@@ -91,7 +91,8 @@ mod free_knots;
 mod subproblem;
 
 pub use free_knots::{
-    ConfigConstraint, GRADIENT_STEP, LinearCoupling, MAX_CLEARANCE_SAMPLES, OptimalOptions, optimal,
+    ConfigConstraint, GRADIENT_STEP, LinearCoupling, MAX_BEND_ROUNDS, MAX_CERTIFY_RETRIES,
+    MAX_CLEARANCE_SAMPLES, MAX_FREE_KNOTS, MAX_MINIMA_PER_PIECE, OptimalOptions, optimal,
 };
 
 use std::time::{Duration, Instant};
@@ -251,6 +252,9 @@ pub enum SeedKind {
     ViaHeuristic,
     /// The fixed-knot optimum of [`smooth`] (free-knot optimisation only).
     FixedKnots,
+    /// The straight joint line from the first to the last waypoint, bent clear of the
+    /// constraint (free-knot optimisation only, where the waypoints' motion is not clear).
+    BentLine,
 }
 
 /// Why the optimisation stopped.

@@ -80,9 +80,12 @@ fn a_tall_pole_between_base_and_path_is_avoided_by_the_whole_arm() {
 fn a_sphere_at_elbow_height_is_avoided_by_the_whole_arm() {
     // The elbow of the straight path's middle configuration is at about (31, 0, 35) cm:
     // wrist 10 cm below the shoulder and 30 cm out, upper arm 19 degrees up.
-    let s = scene(
+    let mut s = scene(
         "[task]\nstart = [35, -15, 5]\ngoal = [35, 15, 5]\n[[obstacles]]\nshape = \"sphere\"\ncenter = [31, 0, 35]\nradius = 3\n[planner]\nmode = \"spatial\"\nstep = 2\n",
     );
+    // Rest-to-rest follows the tool-only path's joint line into the sphere; `optimal` (the
+    // default) bends its own motion clear without replanning.
+    s.timing.motion = pickup_pipeline::scenario::Motion::RestToRest;
     assert!(tool_line_clearance(&s) > 0.2);
     let o = run::plan(&s).expect("plan");
     assert!(
@@ -135,6 +138,9 @@ fn the_executed_tool_path_stays_within_the_path_tolerance_of_the_plan() {
     // axis with the tool pointing down: the self check rejects it.)
     let mut s = scene("[task]\nstart = [35, -25, 5]\ngoal = [35, 25, 5]\n");
     s.task.branch = BranchChoice::Auto;
+    // The tolerance binds rest-to-rest motion by default (`optimal`, the default motion,
+    // only where the file sets it).
+    s.timing.motion = pickup_pipeline::scenario::Motion::RestToRest;
     // Links as segments, as in the issue: the straight line is then clear for the arm.
     if let Some(robot) = s.robot.as_mut() {
         robot.link_radius = 0.0;
