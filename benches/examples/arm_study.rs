@@ -1,5 +1,5 @@
 //! Whole-arm study: `pickup plan` (`run::plan`) on seeded scenes built to block the arm's
-//! links, not the tool's straight line.
+//! links, not the tool's straight line, against an independent long-budget joint-space search.
 //!
 //! `cargo run --release -p pickup-benches --example arm_study [-- SCENES [LINK_RADIUS_CM]]`
 //!
@@ -12,25 +12,32 @@
 //! - a sphere (radius 2 to 4 cm) at the elbow of the configuration at the straight path's
 //!   midpoint, up to 3 cm off it.
 //!
-//! Every scene is planned on the elbow-up branch (`task.branch = "elbow-up"`): the model has
-//! no ground yet, and for these floor-level targets the elbow-down branch would put the
-//! elbow below the floor.
+//! Every scene is planned on the elbow-up branch (`task.branch = "elbow-up"`; the scenes
+//! have no ground, and for these floor-level targets the elbow-down branch would put the
+//! elbow below the floor).
 //!
 //! A scene whose start or goal pose already collides (`run::end_pose_problems`) or whose
-//! straight tool line touches the obstacle is drawn again (counted). Planner: the improved
-//! APF, spatial, 2 cm step; timing exact; 100 Hz verification. For every scene where
-//! `plan` finds no verified motion, a long-budget search (RRT* over the same whole-arm
-//! fields, 20 000 iterations, 10 s) tells whether a tool-held motion exists at all; scenes
-//! where it finds none need a joint-space planner and are counted apart.
+//! straight tool line touches the obstacle is drawn again (counted). `plan` runs once per
+//! scenario planner (improved APF, classic APF, RRT*; spatial, 2 cm step; timing exact;
+//! 100 Hz verification), and reports which route produced the plan (`run::PlannerUsed`).
+//!
+//! Whether a clear motion exists is decided by this file's own long-budget search in joint
+//! space ([`StudySpace`]): `apf_plan::RrtConnect` (20 000 iterations, 0.05 rad step, four
+//! seeds) between the elbow-up end configurations, over a clearance written here (closed-form
+//! distances of the shapes, convex minimisation along every arm piece, segment distances for
+//! self-collision; no `ArmModel`, no tool-space field), every edge certified, each path then
+//! shortened by random certified shortcuts. Its shortest executed tool path (FK along the
+//! joint-space lines) is the "best found", with the planners' own verified motions.
 #![allow(missing_docs)]
 
 use std::fmt::Write as _;
 use std::time::Instant;
 
-use dh_kin::{PitchYawArm, PitchYawTarget};
+use apf_plan::{ConfigSpace, RrtConnect, RrtConnectOptions, certify_joint_edge};
+use dh_kin::{Branch, Chain, PitchYawArm, PitchYawTarget};
 use glam::DVec3;
-use pickup_pipeline::run;
-use pickup_pipeline::scenario::{self, BranchChoice, PlannerMethod, Scenario};
+use pickup_pipeline::run::{self, PlannerUsed};
+use pickup_pipeline::scenario::{self, BranchChoice, Obstacle, PlannerMethod, Scenario};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use test_support::unit_f64;
@@ -185,24 +192,356 @@ fn executed_length(o: &run::Outcome) -> f64 {
     tips.windows(2).map(|w| (w[1] - w[0]).length()).sum()
 }
 
-fn median(v: &mut [f64]) -> f64 {
+/// Iterations of one long-budget joint-space run.
+const LONG_ITERATIONS: usize = 20_000;
+/// Step of the long-budget joint-space runs (rad).
+const LONG_STEP: f64 = 0.05;
+/// Halvings allowed per inconclusive edge piece in the long search.
+const LONG_DEPTH: u32 = 16;
+/// Seeds of the long search per scene.
+const LONG_SEEDS: u64 = 4;
+/// Wall-clock budget of one long run (s).
+const LONG_TIME_S: f64 = 5.0;
+/// Random shortcut attempts on each long-search path.
+const SHORTCUT_ROUNDS: usize = 300;
+/// Iterations of the golden-section minimisation along a piece (relative bracket 0.618^n).
+const GOLDEN_ITERATIONS: usize = 60;
+/// Slack subtracted from every minimised distance (m): the bracket left by the minimisation.
+const MIN_SLACK: f64 = 1e-7;
+/// Joint-space spacing of the FK samples that measure a joint path's tool length (rad).
+const LENGTH_SPACING: f64 = 0.005;
+
+/// Signed distance from `p` to an obstacle, written out per shape (this study's own).
+fn shape_distance(o: &Obstacle, p: DVec3) -> f64 {
+    match *o {
+        Obstacle::Sphere { center, radius } => (p - center).length() - radius,
+        Obstacle::Cylinder {
+            center,
+            radius,
+            height,
+        } => {
+            let radial = (p - center).truncate().length() - radius;
+            let axial = (p.z - center.z).abs() - 0.5 * height;
+            if radial > 0.0 && axial > 0.0 {
+                radial.hypot(axial)
+            } else {
+                radial.max(axial)
+            }
+        }
+        Obstacle::Box {
+            center,
+            half_extents,
+        } => {
+            let q = (p - center).abs() - half_extents;
+            q.max(DVec3::ZERO).length() + q.max_element().min(0.0)
+        }
+        Obstacle::Ground { height } => p.z - height,
+    }
+}
+
+/// Minimum of a convex function of `t` in `[0, 1]` by golden section.
+fn convex_min(f: impl Fn(f64) -> f64) -> f64 {
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (0.0, 1.0);
+    let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..GOLDEN_ITERATIONS {
+        if fc < fd {
+            b = d;
+            (d, fd) = (c, fc);
+            c = b - r * (b - a);
+            fc = f(c);
+        } else {
+            a = c;
+            (c, fc) = (d, fd);
+            d = a + r * (b - a);
+            fd = f(d);
+        }
+    }
+    f(0.0).min(f(1.0)).min(fc).min(fd) - MIN_SLACK
+}
+
+/// Distance from `p` to the segment `a`-`b`.
+fn point_segment(p: DVec3, a: DVec3, b: DVec3) -> f64 {
+    let d = b - a;
+    let t = if d.length_squared() > 0.0 {
+        ((p - a).dot(d) / d.length_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + d * t - p).length()
+}
+
+/// The study's own whole-arm clearance over the paper arm's joint angles: every piece of
+/// dh-kin's link polyline as a capsule of the link radius against every obstacle (convex:
+/// minimised along the piece), self-collision of non-adjacent pieces (the base column
+/// included), the required clearance subtracted. Travel bound: dh-kin's axis radii.
+struct StudySpace {
+    chain: Chain,
+    obstacles: Vec<Obstacle>,
+    radius: f64,
+    clearance: f64,
+    bounds: Vec<(f64, f64)>,
+    radii: Vec<f64>,
+    pairs: Vec<(usize, usize)>,
+}
+
+impl StudySpace {
+    fn new(s: &Scenario) -> Self {
+        let chain = PitchYawArm::paper().chain().clone();
+        let radius = s.robot.as_ref().map_or(0.0, |r| r.link_radius);
+        let p0 = chain.link_points(&[0.0; 5]).expect("fk");
+        let p1 = chain.link_points(&[1.0; 5]).expect("fk");
+        let fixed = p0
+            .iter()
+            .zip(&p1)
+            .take_while(|(a, b)| (**a - **b).length() < 1e-12)
+            .count();
+        let len: Vec<f64> = p0.windows(2).map(|w| (w[1] - w[0]).length()).collect();
+        let mut pairs = Vec::new();
+        for i in 0..len.len() {
+            for j in i + 2..len.len() {
+                let between: f64 = len[i + 1..j].iter().sum();
+                if between >= 2.0 * radius && j + 1 >= fixed {
+                    pairs.push((i, j));
+                }
+            }
+        }
+        Self {
+            bounds: chain
+                .joints()
+                .iter()
+                .map(|j| (j.min - 1e-9, j.max + 1e-9))
+                .collect(),
+            radii: chain.axis_radii(),
+            chain,
+            obstacles: s.obstacles.clone(),
+            radius,
+            clearance: s.planner.clearance,
+            pairs,
+        }
+    }
+}
+
+impl ConfigSpace for StudySpace {
+    fn dim(&self) -> usize {
+        5
+    }
+    fn bounds(&self) -> &[(f64, f64)] {
+        &self.bounds
+    }
+    fn clearance(&self, q: &[f64]) -> f64 {
+        let Ok(p) = self.chain.link_points(q) else {
+            return f64::NEG_INFINITY;
+        };
+        let mut worst = f64::INFINITY;
+        for w in p.windows(2) {
+            for o in &self.obstacles {
+                let d = convex_min(|t| shape_distance(o, w[0].lerp(w[1], t)));
+                worst = worst.min(d - self.radius - self.clearance);
+            }
+        }
+        for &(i, j) in &self.pairs {
+            let d = convex_min(|t| point_segment(p[i].lerp(p[i + 1], t), p[j], p[j + 1]));
+            worst = worst.min(0.5 * (d - 2.0 * self.radius));
+        }
+        worst
+    }
+    fn travel_bound(&self, a: &[f64], b: &[f64]) -> f64 {
+        self.radii
+            .iter()
+            .zip(a.iter().zip(b))
+            .map(|(r, (x, y))| r * (y - x).abs())
+            .sum()
+    }
+}
+
+/// Tool-path length (m) of a joint-space polyline: FK every [`LENGTH_SPACING`] rad.
+fn joint_path_tool_length(chain: &Chain, path: &[Vec<f64>]) -> f64 {
+    let mut total = 0.0;
+    let mut prev: Option<DVec3> = None;
+    for w in path.windows(2) {
+        let d: f64 = w[0]
+            .iter()
+            .zip(&w[1])
+            .map(|(x, y)| (y - x) * (y - x))
+            .sum::<f64>()
+            .sqrt();
+        let n = ((d / LENGTH_SPACING).ceil() as usize).max(1);
+        for k in 0..=n {
+            let t = k as f64 / n as f64;
+            let q: Vec<f64> = w[0]
+                .iter()
+                .zip(&w[1])
+                .map(|(x, y)| x + t * (y - x))
+                .collect();
+            let Ok(f) = chain.fk(&q) else { continue };
+            if let Some(p) = prev {
+                total += (f.translation - p).length();
+            }
+            prev = Some(f.translation);
+        }
+    }
+    total
+}
+
+fn lerp(a: &[f64], b: &[f64], t: f64) -> Vec<f64> {
+    a.iter().zip(b).map(|(x, y)| x + t * (y - x)).collect()
+}
+
+/// The point at arc parameter `u` (0..1 of the joint-space length) of `path`, and its edge.
+fn along(path: &[Vec<f64>], u: f64) -> (usize, Vec<f64>) {
+    let lens: Vec<f64> = path
+        .windows(2)
+        .map(|w| {
+            w[0].iter()
+                .zip(&w[1])
+                .map(|(x, y)| (y - x) * (y - x))
+                .sum::<f64>()
+                .sqrt()
+        })
+        .collect();
+    let total: f64 = lens.iter().sum();
+    let mut left = u * total;
+    for (i, &l) in lens.iter().enumerate() {
+        if left <= l || i + 1 == lens.len() {
+            return (
+                i,
+                lerp(&path[i], &path[i + 1], (left / l.max(1e-300)).min(1.0)),
+            );
+        }
+        left -= l;
+    }
+    (0, path[0].clone())
+}
+
+/// Random certified shortcuts between two points along the path (bounded rounds).
+fn smooth(space: &StudySpace, mut path: Vec<Vec<f64>>, seed: u64) -> Vec<Vec<f64>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    for _ in 0..SHORTCUT_ROUNDS {
+        if path.len() < 3 {
+            break;
+        }
+        let (mut u, mut v) = (unit_f64(rng.next_u64()), unit_f64(rng.next_u64()));
+        if u > v {
+            std::mem::swap(&mut u, &mut v);
+        }
+        let ((i, a), (j, b)) = (along(&path, u), along(&path, v));
+        if j <= i {
+            continue;
+        }
+        let (ca, cb) = (space.clearance(&a), space.clearance(&b));
+        if certify_joint_edge(space, &a, &b, (ca, cb), 0.0, LONG_STEP, LONG_DEPTH).clear {
+            let mut next = path[..=i].to_vec();
+            next.push(a);
+            next.push(b);
+            next.extend_from_slice(&path[j + 1..]);
+            next.dedup();
+            path = next;
+        }
+    }
+    path
+}
+
+/// The long-budget joint-space search: the shortest executed tool path found (m), `None` when
+/// no run reached the goal.
+fn long_search(s: &Scenario) -> Option<f64> {
+    let space = StudySpace::new(s);
+    let arm = PitchYawArm::paper();
+    let ends = |p: DVec3| -> Vec<Vec<f64>> {
+        let target = PitchYawTarget::new(p, s.task.tool.pitch, s.task.tool.yaw);
+        arm.ik(&target)
+            .map(|v| {
+                v.iter()
+                    .filter(|x| x.within_limits && x.branch == Branch::PAPER)
+                    .map(|x| x.q.to_vec())
+                    .filter(|q| space.clearance(q) >= 0.0)
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let (starts, goals) = (ends(s.task.start), ends(s.task.goal));
+    let mut best: Option<f64> = None;
+    for seed in 0..LONG_SEEDS {
+        for start in &starts {
+            for goal in &goals {
+                let planner = RrtConnect::new(RrtConnectOptions {
+                    seed,
+                    max_iterations: LONG_ITERATIONS,
+                    time_budget_s: LONG_TIME_S,
+                    step: LONG_STEP,
+                    margin: 0.0,
+                    max_depth: LONG_DEPTH,
+                    shortcut: true,
+                })
+                .expect("options");
+                let Ok(plan) = planner.plan(&space, start, goal) else {
+                    continue;
+                };
+                if !plan.status.is_reached() {
+                    continue;
+                }
+                let path = smooth(&space, plan.path, seed);
+                let len = joint_path_tool_length(&space.chain, &path);
+                best = Some(best.map_or(len, |b: f64| b.min(len)));
+            }
+        }
+    }
+    best
+}
+
+/// The planners `plan` is run with, as the scenario's `planner.method`.
+const METHODS: [PlannerMethod; 3] = [
+    PlannerMethod::ImprovedApf,
+    PlannerMethod::Apf,
+    PlannerMethod::RrtStar,
+];
+
+/// One `plan` run of a scene: verified, the route, the time (s), the executed length (m).
+struct Run {
+    verified: bool,
+    used: Option<PlannerUsed>,
+    time: f64,
+    length: f64,
+}
+
+fn plan_with(text: &str, method: PlannerMethod) -> Run {
+    let mut s = parse(text).expect("drawn scene parses");
+    s.planner.method = method;
+    let t0 = Instant::now();
+    let result = run::plan(&s);
+    let time = t0.elapsed().as_secs_f64();
+    match result {
+        Ok(o) if o.verified() => Run {
+            verified: true,
+            used: Some(o.planner_used),
+            time,
+            length: executed_length(&o),
+        },
+        _ => Run {
+            verified: false,
+            used: None,
+            time,
+            length: f64::NAN,
+        },
+    }
+}
+
+fn route(u: Option<PlannerUsed>) -> usize {
+    match u {
+        Some(PlannerUsed::ToolPoint(_)) => 0,
+        Some(PlannerUsed::ToolSpaceArm(_)) => 1,
+        Some(PlannerUsed::JointSpace) => 2,
+        _ => 3,
+    }
+}
+
+fn pct(v: &mut [f64], q: f64) -> f64 {
     if v.is_empty() {
         return f64::NAN;
     }
     v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-fn long_search(text: &str) -> bool {
-    let long = text.replace("method = \"improved-apf\"", "method = \"rrt-star\"");
-    let Ok(mut s) = parse(&long) else {
-        return false;
-    };
-    s.planner.method = PlannerMethod::RrtStar;
-    s.planner.rrt.max_iterations = 20_000;
-    s.planner.rrt.time_budget_s = 10.0;
-    s.planner.rrt.stop_at_first = true;
-    run::plan(&s).is_ok_and(|o| o.verified())
+    v[((v.len() as f64 * q) as usize).min(v.len() - 1)]
 }
 
 fn main() {
@@ -212,12 +551,15 @@ fn main() {
     let verbose = std::env::var_os("STUDY_VERBOSE").is_some();
     let mut rejected = 0;
     let mut given_up = 0;
-    // Per kind: [scenes, tool-only verified, whole-arm replanned, whole-arm verified,
-    // failed with a clear motion found by the long search, failed without].
-    let mut tally = [[0usize; 6]; 3];
-    let mut times = Vec::new();
-    let mut ratio = Vec::new();
-    let mut deviations = Vec::new();
+    // Per kind: scenes, clear motion found by the long search.
+    let mut kinds = [[0usize; 2]; 3];
+    // Per method: verified on scenes with a motion, verified where none was found, routes
+    // (tool point, tool space, joint space), times, length ratios to the best.
+    let mut verified = [[0usize; 2]; 3];
+    let mut routes = [[0usize; 4]; 3];
+    let mut times: [Vec<f64>; 3] = Default::default();
+    let mut ratios: [Vec<f64>; 3] = Default::default();
+    let mut straight: [Vec<f64>; 3] = Default::default();
     for seed in 0..scenes {
         let kind = (seed % 3) as usize;
         let Some((text, draws)) = scene(seed, link_radius_cm) else {
@@ -226,82 +568,77 @@ fn main() {
         };
         rejected += draws;
         let s = parse(&text).expect("drawn scene parses");
-        let t0 = Instant::now();
-        let result = run::plan(&s);
-        let dt = t0.elapsed().as_secs_f64();
-        times.push(dt);
-        let t = &mut tally[kind];
-        t[0] += 1;
-        match &result {
-            Ok(o) if o.verified() => {
-                if o.whole_arm {
-                    t[2] += 1;
-                    t[3] += 1;
-                } else {
-                    t[1] += 1;
-                }
-                let straight = (s.task.goal - s.task.start).length();
-                ratio.push(executed_length(o) / straight);
-                deviations.push(o.path_deviation);
+        let runs: Vec<Run> = METHODS.iter().map(|&m| plan_with(&text, m)).collect();
+        let long = long_search(&s);
+        kinds[kind][0] += 1;
+        kinds[kind][1] += usize::from(long.is_some());
+        let best = runs
+            .iter()
+            .filter(|r| r.verified)
+            .map(|r| r.length)
+            .chain(long)
+            .fold(f64::INFINITY, f64::min);
+        let line = (s.task.goal - s.task.start).length();
+        for (m, r) in runs.iter().enumerate() {
+            times[m].push(r.time);
+            if r.verified {
+                verified[m][usize::from(long.is_none())] += 1;
+                ratios[m].push(r.length / best);
+                straight[m].push(r.length / line);
             }
-            _ => {
-                t[2] += 1;
-                if long_search(&text) {
-                    t[4] += 1;
-                } else {
-                    t[5] += 1;
-                }
-                if verbose {
-                    let why = match &result {
-                        Ok(o) => o.verification.violations(s.units).join("; "),
-                        Err(e) => e.to_string(),
-                    };
-                    eprintln!("seed {seed} ({}): {why}\n{text}", KINDS[kind]);
-                }
+            routes[m][route(r.used)] += 1;
+            if verbose && !r.verified {
+                eprintln!(
+                    "seed {seed} ({}), {}: no verified plan; long search {:?}\n{text}",
+                    KINDS[kind],
+                    METHODS[m].name(),
+                    long
+                );
             }
         }
+        if verbose {
+            eprintln!(
+                "seed {seed}: {:?} long {:?}",
+                runs.iter()
+                    .map(|r| (r.used.map(|u| u.name()), r.time, r.length))
+                    .collect::<Vec<_>>(),
+                long
+            );
+        }
     }
+    let total: usize = kinds.iter().map(|k| k[0]).sum();
+    let with_motion: usize = kinds.iter().map(|k| k[1]).sum();
     println!(
-        "arm study: {} scenes, link radius {link_radius_cm} cm, {rejected} draws rejected (end pose colliding or tool line within 2 cm), {given_up} seeds given up",
-        times.len()
+        "arm study: {total} scenes, link radius {link_radius_cm} cm, {rejected} draws rejected (end pose colliding or tool line within 2 cm), {given_up} seeds given up"
     );
+    println!("| kind | scenes | clear motion found by the long joint-space search |");
+    println!("|---|---|---|");
+    for (k, c) in kinds.iter().enumerate() {
+        println!("| {} | {} | {} |", KINDS[k], c[0], c[1]);
+    }
+    println!("| all | {total} | {with_motion} |");
+    println!();
     println!(
-        "| kind | scenes | tool-only verified | replanned | whole-arm verified | failed, clear motion exists | failed, none found (joint-space) |"
+        "| planner | verified where a motion exists | verified, none found | tool point | tool-space arm | joint space | median length / best | 90th pct | median length / straight | median time ms | 90th pct ms | max ms |"
     );
-    println!("|---|---|---|---|---|---|---|");
-    let mut total = [0usize; 6];
-    for (k, t) in tally.iter().enumerate() {
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for m in 0..3 {
         println!(
-            "| {} | {} | {} | {} | {} | {} | {} |",
-            KINDS[k], t[0], t[1], t[2], t[3], t[4], t[5]
+            "| {} | {} of {} ({:.1} %) | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} |",
+            METHODS[m].name(),
+            verified[m][0],
+            with_motion,
+            100.0 * verified[m][0] as f64 / with_motion.max(1) as f64,
+            verified[m][1],
+            routes[m][0],
+            routes[m][1],
+            routes[m][2],
+            pct(&mut ratios[m], 0.5),
+            pct(&mut ratios[m], 0.9),
+            pct(&mut straight[m], 0.5),
+            1e3 * pct(&mut times[m], 0.5),
+            1e3 * pct(&mut times[m], 0.9),
+            1e3 * pct(&mut times[m], 1.0),
         );
-        for (a, b) in total.iter_mut().zip(t) {
-            *a += b;
-        }
     }
-    println!(
-        "| all | {} | {} | {} | {} | {} | {} |",
-        total[0], total[1], total[2], total[3], total[4], total[5]
-    );
-    let with_motion = total[1] + total[3] + total[4];
-    println!(
-        "tool-only plan fails verification: {:.1} % of scenes; verified motion in {:.1} % of the scenes where a tool-held clear motion exists ({} of {})",
-        100.0 * (total[0] - total[1]) as f64 / total[0].max(1) as f64,
-        100.0 * (total[1] + total[3]) as f64 / with_motion.max(1) as f64,
-        total[1] + total[3],
-        with_motion
-    );
-    let mut sorted = times.clone();
-    println!(
-        "plan time: median {:.1} ms, 90th percentile {:.1} ms, max {:.1} ms",
-        1e3 * median(&mut sorted),
-        1e3 * sorted[(sorted.len() * 9 / 10).min(sorted.len().saturating_sub(1))],
-        1e3 * sorted.last().copied().unwrap_or(f64::NAN)
-    );
-    println!(
-        "verified motions: executed tool path / straight line median {:.3}, largest deviation from the plan median {:.2} mm, max {:.2} mm",
-        median(&mut ratio),
-        1e3 * median(&mut deviations.clone()),
-        1e3 * deviations.iter().copied().fold(0.0, f64::max)
-    );
 }

@@ -4,6 +4,7 @@ pub mod arm;
 pub mod display;
 pub mod html;
 pub mod html_report;
+pub mod joint_plan;
 pub mod markdown;
 pub mod output;
 pub mod plot;

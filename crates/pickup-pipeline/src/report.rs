@@ -89,6 +89,11 @@ pub struct JsonReport {
     pub units: JsonUnits,
     /// Planner summary.
     pub planner: JsonPlanner,
+    /// Which planner produced the path when the whole arm was replanned
+    /// ([`crate::run::PlannerUsed::name`], e.g. `rrt-connect (whole arm, joint space)`);
+    /// absent when the scenario's planner's tool-point path was used.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub planner_used: Option<String>,
     /// Tool path `[[x, y, z], ...]` (length unit).
     pub path: Vec<[f64; 3]>,
     /// Joint angles at every path point `[[q1..qN], ...]` (angle unit).
@@ -382,6 +387,7 @@ pub fn json(o: &Outcome) -> JsonReport {
         failures: violation_failures(s, v),
         units: units_json(s),
         planner: planner_json(s, &o.planner),
+        planner_used: o.planner_used.is_whole_arm().then(|| o.planner_used.name()),
         path: o.path.iter().map(|&p| point(s, p)).collect(),
         joints: o
             .joints

@@ -2,8 +2,8 @@
 //! verification.
 
 use apf_plan::{
-    Apf, Cuboid, Cylinder, DistanceField, Mode, Plan, PlanError, Planner, Problem as PlanProblem,
-    RrtStar, RrtStarOptions, Sphere,
+    Apf, ConfigSpace, Cuboid, Cylinder, DistanceField, Mode, Plan, PlanError, Planner,
+    Problem as PlanProblem, RrtStar, RrtStarOptions, Sphere,
 };
 use dh_kin::{Branch, Elbow, PitchYawArm, PitchYawTarget, Shoulder};
 use glam::DVec3;
@@ -11,6 +11,7 @@ use quintic::Trajectory;
 
 use crate::Diagnostic;
 use crate::arm::{ArmError, ArmModel, Contact, Ground, ToolSpaceArm, piece_name};
+use crate::joint_plan::{ArmSpace, plan_joint_space};
 use crate::robot::Robot;
 use crate::scenario::{
     BranchChoice, Motion, Obstacle, PlannerMethod, PlannerSpec, Scenario, ScenarioError,
@@ -286,9 +287,44 @@ pub struct Outcome {
     /// Largest distance of the executed tool path (FK of every trajectory sample) from the
     /// planned path (m): see [`path_deviation`].
     pub path_deviation: f64,
-    /// Whether the path was planned with the whole arm's fields ([`ToolSpaceArm`]) because
-    /// the tool-only path's motion collided on every allowed branch.
+    /// Whether the path was planned with the whole arm (its tool-space fields,
+    /// [`ToolSpaceArm`], or in joint space) because the tool-only path's motion collided on
+    /// every allowed branch.
     pub whole_arm: bool,
+    /// Which planner produced the plan.
+    pub planner_used: PlannerUsed,
+}
+
+/// Which planner produced a plan's path.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum PlannerUsed {
+    /// The scenario's planner, on the tool point alone (the paper's method).
+    ToolPoint(PlannerMethod),
+    /// A planner among the whole arm's tool-space fields ([`ToolSpaceArm`]), tool orientation
+    /// held on one branch.
+    ToolSpaceArm(PlannerMethod),
+    /// RRT-Connect over joint angles with the whole arm ([`crate::joint_plan`]).
+    JointSpace,
+}
+
+impl PlannerUsed {
+    /// Its name in reports: `improved-apf`, `rrt-star (whole arm, tool space)`,
+    /// `rrt-connect (whole arm, joint space)`.
+    #[must_use]
+    pub fn name(&self) -> String {
+        match self {
+            Self::ToolPoint(m) => m.name().to_string(),
+            Self::ToolSpaceArm(m) => format!("{} (whole arm, tool space)", m.name()),
+            Self::JointSpace => "rrt-connect (whole arm, joint space)".to_string(),
+        }
+    }
+
+    /// True for a whole-arm replan (tool space or joint space).
+    #[must_use]
+    pub fn is_whole_arm(&self) -> bool {
+        !matches!(self, Self::ToolPoint(_))
+    }
 }
 
 impl Outcome {
@@ -502,10 +538,64 @@ fn execute(
 ) -> Result<Attempt, PipelineError> {
     let mut path = planner_run.plan.path.clone();
     path.dedup_by(|a, b| (*a - *b).length() < PATH_POINT_MERGE);
-    let (mut path, mut joints) = densify(scenario, &planner_run, robot, branch, path, tolerance)?;
+    let (path, joints) = densify(scenario, &planner_run, robot, branch, path, tolerance)?;
+    let refine = |path: &[DVec3], _: &[Vec<f64>], split: &[bool]| {
+        let next = split_where(path, split, |a, b| a.lerp(*b, 0.5));
+        let joints = robot
+            .path_ik_on(&next, scenario.task.tool, branch)
+            .map_err(|e| unreachable(e, &planner_run, &next))?;
+        Ok((next, joints))
+    };
+    let (path, joints, timing, trajectory) = time_path_within(
+        scenario, robot, spec, path, joints, tolerance, strict, &refine,
+    )?;
+    finish_attempt(
+        scenario,
+        robot,
+        model,
+        planner_run,
+        path,
+        joints,
+        timing,
+        trajectory,
+    )
+}
+
+/// Splits the polyline `items` in the middle (`mid`) of every piece `k` with `split[k]`.
+fn split_where<T: Clone>(items: &[T], split: &[bool], mid: impl Fn(&T, &T) -> T) -> Vec<T> {
+    let mut next = Vec::with_capacity(2 * items.len());
+    for (w, &s) in items.windows(2).zip(split) {
+        next.push(w[0].clone());
+        if s {
+            next.push(mid(&w[0], &w[1]));
+        }
+    }
+    next.extend(items.last().cloned());
+    next
+}
+
+/// How [`time_path_within`] refines a path whose executed motion strays: the new path and
+/// joints from the old ones and the pieces to split.
+type Refine<'r> = dyn Fn(&[DVec3], &[Vec<f64>], &[bool]) -> Result<(Vec<DVec3>, Vec<Vec<f64>>), PipelineError>
+    + 'r;
+
+/// Times the joints and builds the trajectory; with `strict` and via-point motion, refines the
+/// pieces whose sampled executed tool path strays beyond `tolerance` (m) and times again, at
+/// most [`MAX_INSERTION_ROUNDS`] times.
+#[allow(clippy::too_many_arguments)]
+fn time_path_within(
+    scenario: &Scenario,
+    robot: &Robot,
+    spec: &crate::scenario::RobotSpec,
+    mut path: Vec<DVec3>,
+    mut joints: Vec<Vec<f64>>,
+    tolerance: f64,
+    strict: bool,
+    refine: &Refine<'_>,
+) -> Result<(Vec<DVec3>, Vec<Vec<f64>>, PathTiming, Trajectory), PipelineError> {
     let rate = scenario.output.sample_rate;
     let mut rounds = 0;
-    let (timing, trajectory) = loop {
+    loop {
         let timing = time_path(&scenario.timing, &joints, &spec.limits)?;
         let trajectory = Trajectory::new(
             &joints,
@@ -520,26 +610,31 @@ fn execute(
             || samples.is_nan()
             || samples > MAX_SAMPLES as f64
         {
-            break (timing, trajectory);
+            return Ok((path, joints, timing, trajectory));
         }
         rounds += 1;
         let deviations = segment_deviations(robot, &trajectory, &path, rate)?;
         if deviations.iter().all(|&d| d <= tolerance) || path.len() >= MAX_PATH_POINTS {
-            break (timing, trajectory);
+            return Ok((path, joints, timing, trajectory));
         }
-        let mut next = Vec::with_capacity(2 * path.len());
-        for (w, &d) in path.windows(2).zip(&deviations) {
-            next.push(w[0]);
-            if d > tolerance {
-                next.push(w[0].lerp(w[1], 0.5));
-            }
-        }
-        next.extend(path.last().copied());
-        path = next;
-        joints = robot
-            .path_ik_on(&path, scenario.task.tool, branch)
-            .map_err(|e| unreachable(e, &planner_run, &path))?;
-    };
+        let split: Vec<bool> = deviations.iter().map(|&d| d > tolerance).collect();
+        (path, joints) = refine(&path, &joints, &split)?;
+    }
+}
+
+/// Verifies a timed trajectory and measures its deviation from the path: the [`Attempt`].
+#[allow(clippy::too_many_arguments)]
+fn finish_attempt(
+    scenario: &Scenario,
+    robot: &Robot,
+    model: &ArmModel<'_>,
+    planner_run: PlannerRun,
+    path: Vec<DVec3>,
+    joints: Vec<Vec<f64>>,
+    timing: PathTiming,
+    trajectory: Trajectory,
+) -> Result<Attempt, PipelineError> {
+    let rate = scenario.output.sample_rate;
     let verification = verify(robot, &trajectory, model, rate).map_err(|e| match e {
         // Too many samples is the sample rate's fault: name its key and line.
         VerifyError::TooManySamples { .. } => PipelineError::Invalid(ScenarioError {
@@ -565,6 +660,162 @@ impl Attempt {
     fn verified(&self) -> bool {
         self.verification.within_limits() && self.verification.collision_free()
     }
+}
+
+/// Executes a joint-space plan (configurations `waypoints`, rad, every straight edge
+/// certified clear): joint-space midpoints inserted wherever the tool, moving along the
+/// joint-space line, strays more than `tolerance` (m) from the chord between the tool points
+/// ([`densify_joints`]; the midpoints lie on certified edges), timing, the trajectory (with
+/// via-point motion, pieces whose executed tool path strays are split in joint space and timed
+/// again), verification.
+#[allow(clippy::too_many_arguments)]
+fn execute_joints(
+    scenario: &Scenario,
+    robot: &Robot,
+    spec: &crate::scenario::RobotSpec,
+    model: &ArmModel<'_>,
+    planner_run: PlannerRun,
+    waypoints: Vec<Vec<f64>>,
+    tolerance: f64,
+) -> Result<Attempt, PipelineError> {
+    let (path, joints) = densify_joints(robot, waypoints, tolerance)?;
+    let refine = |_: &[DVec3], joints: &[Vec<f64>], split: &[bool]| {
+        let next = split_where(joints, split, |a: &Vec<f64>, b: &Vec<f64>| {
+            a.iter().zip(b).map(|(x, y)| 0.5 * (x + y)).collect()
+        });
+        Ok((tool_points(robot, &next)?, next))
+    };
+    let (path, joints, timing, trajectory) = time_path_within(
+        scenario, robot, spec, path, joints, tolerance, true, &refine,
+    )?;
+    finish_attempt(
+        scenario,
+        robot,
+        model,
+        planner_run,
+        path,
+        joints,
+        timing,
+        trajectory,
+    )
+}
+
+/// The tool point (m) at every configuration.
+fn tool_points(robot: &Robot, joints: &[Vec<f64>]) -> Result<Vec<DVec3>, PipelineError> {
+    joints
+        .iter()
+        .map(|q| {
+            robot
+                .tool_position(q)
+                .map_err(|e| PipelineError::Verify(e.into()))
+        })
+        .collect()
+}
+
+/// The joint-space path with midpoints inserted (and its tool points) so that the tool, moving
+/// along the joint-space line between consecutive configurations, stays within `tolerance`
+/// (m) of the chord between their tool points (sampled, [`INSERTION_SAMPLES`]): at most
+/// [`MAX_INSERTION_ROUNDS`] rounds and [`MAX_PATH_POINTS`] points.
+///
+/// # Errors
+/// [`PipelineError::Verify`] when FK fails (a configuration of the wrong length).
+pub fn densify_joints(
+    robot: &Robot,
+    mut joints: Vec<Vec<f64>>,
+    tolerance: f64,
+) -> Result<(Vec<DVec3>, Vec<Vec<f64>>), PipelineError> {
+    let mut path = tool_points(robot, &joints)?;
+    for _ in 0..MAX_INSERTION_ROUNDS {
+        let room = MAX_PATH_POINTS.saturating_sub(joints.len());
+        let split: Vec<bool> = joints
+            .windows(2)
+            .zip(path.windows(2))
+            .map(|(q, p)| joint_line_deviation(robot, &q[0], &q[1], p[0], p[1]) > tolerance)
+            .collect();
+        let wanted = split.iter().filter(|&&s| s).count();
+        if wanted == 0 || wanted > room {
+            break;
+        }
+        joints = split_where(&joints, &split, |a: &Vec<f64>, b: &Vec<f64>| {
+            a.iter().zip(b).map(|(x, y)| 0.5 * (x + y)).collect()
+        });
+        path = tool_points(robot, &joints)?;
+    }
+    Ok((path, joints))
+}
+
+/// The end configurations the joint-space route may start or end in at tool point `p`: the
+/// paper's arm, every IK solution within limits on an allowed branch (`task.branch`; auto
+/// allows every branch, the shoulder reaching back included); another chain, its numeric IK
+/// solution. Only configurations whose whole arm is clear.
+fn end_configurations(
+    scenario: &Scenario,
+    robot: &Robot,
+    space: &ArmSpace<'_>,
+    p: DVec3,
+) -> Vec<Vec<f64>> {
+    let tool = scenario.task.tool;
+    let candidates: Vec<Vec<f64>> = match robot.pitch_yaw() {
+        Some(arm) => {
+            let allowed = branches(scenario, robot);
+            arm.ik(&PitchYawTarget::new(p, tool.pitch, tool.yaw))
+                .map(|solutions| {
+                    solutions
+                        .iter()
+                        .filter(|s| s.within_limits)
+                        .filter(|s| {
+                            scenario.task.branch == BranchChoice::Auto
+                                || allowed.contains(&Some(s.branch))
+                        })
+                        .map(|s| s.q.to_vec())
+                        .collect()
+                })
+                .unwrap_or_default()
+        }
+        None => robot.path_ik(&[p], tool).unwrap_or_default(),
+    };
+    candidates
+        .into_iter()
+        .filter(|q| space.clearance(q) >= 0.0)
+        .collect()
+}
+
+/// The joint-space route ([`crate::joint_plan`]): an RRT-Connect run over the whole arm's
+/// configurations between the allowed end configurations, executed and verified; `None` when
+/// no run reaches the goal.
+fn plan_joint_route(
+    scenario: &Scenario,
+    robot: &Robot,
+    spec: &crate::scenario::RobotSpec,
+    model: &ArmModel<'_>,
+    tolerance: f64,
+) -> Result<Option<Attempt>, PipelineError> {
+    let space = ArmSpace::new(model);
+    let starts = end_configurations(scenario, robot, &space, scenario.task.start);
+    let goals = end_configurations(scenario, robot, &space, scenario.task.goal);
+    let rrt = &scenario.planner.rrt;
+    let Some(plan) = plan_joint_space(&space, &starts, &goals, rrt.seed, rrt.time_budget_s)? else {
+        return Ok(None);
+    };
+    let path = tool_points(robot, &plan.path)?;
+    let min_clearance = apf_plan::min_clearance(&path, model.obstacles(), PATH_CHECK_RESOLUTION);
+    let run = PlannerRun {
+        method: scenario.planner.method,
+        plan: Plan {
+            status: apf_plan::Status::Reached,
+            stats: apf_plan::Stats {
+                steps: plan.stats.iterations,
+                sub_targets: Vec::new(),
+                min_clearance,
+                length: apf_plan::path_length(&path),
+                planning_time_s: plan.stats.planning_time_s,
+                tree_nodes: plan.stats.start_tree_nodes + plan.stats.goal_tree_nodes,
+            },
+            path,
+        },
+        min_clearance,
+    };
+    execute_joints(scenario, robot, spec, model, run, plan.path, tolerance).map(Some)
 }
 
 /// When a whole-arm path's executed motion still collides (the arm strays from the
@@ -873,7 +1124,7 @@ pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
             run: Box::new(planner_run),
         });
     }
-    let finish = |a: Attempt, whole_arm: bool| Outcome {
+    let finish = |a: Attempt, planner_used: PlannerUsed| Outcome {
         scenario: scenario.clone(),
         robot: robot.clone(),
         planner: a.planner,
@@ -883,7 +1134,8 @@ pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
         trajectory: a.trajectory,
         verification: a.verification,
         path_deviation: a.deviation,
-        whole_arm,
+        whole_arm: planner_used.is_whole_arm(),
+        planner_used,
     };
     let branches = branches(scenario, &robot);
     let tolerance = scenario.planner.path_tolerance_or_default();
@@ -902,7 +1154,9 @@ pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
             scenario.planner.path_tolerance.is_some(),
         );
         match attempt {
-            Ok(a) if a.verified() => return Ok(finish(a, false)),
+            Ok(a) if a.verified() => {
+                return Ok(finish(a, PlannerUsed::ToolPoint(scenario.planner.method)));
+            }
             other => {
                 collided |= other
                     .as_ref()
@@ -938,7 +1192,9 @@ pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
                         true,
                     );
                     match attempt {
-                        Ok(a) if a.verified() => return Ok(finish(a, true)),
+                        Ok(a) if a.verified() => {
+                            return Ok(finish(a, PlannerUsed::ToolSpaceArm(method)));
+                        }
                         Ok(a) if !a.verification.collision_free() => {}
                         _ => break,
                     }
@@ -946,8 +1202,17 @@ pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
             }
         }
     }
+    // Joint space: any chain, the tool free to tilt and the branch to change between the ends.
+    let ik_failed = matches!(first, Some(Err(PipelineError::Unreachable { .. })));
+    if collided || ik_failed {
+        if let Ok(Some(a)) = plan_joint_route(scenario, &robot, spec, &model, tolerance) {
+            if a.verified() {
+                return Ok(finish(a, PlannerUsed::JointSpace));
+            }
+        }
+    }
     match first {
-        Some(result) => result.map(|a| finish(a, false)),
+        Some(result) => result.map(|a| finish(a, PlannerUsed::ToolPoint(scenario.planner.method))),
         // `branches` always holds at least one branch; an empty list would be the file's.
         None => Err(PipelineError::Invalid(ScenarioError {
             origin: scenario.name.clone(),

@@ -88,11 +88,16 @@ pub fn baseline(o: &Outcome) -> Baseline {
 /// The planner's line: method, status, steps, length and the path's clearance.
 #[must_use]
 pub fn planner_line(o: &Outcome) -> String {
-    planner_summary(
+    let line = planner_summary(
         &Format::new(o.scenario.units),
         &o.planner,
         o.scenario.obstacles.is_empty(),
-    )
+    );
+    if o.planner_used.is_whole_arm() {
+        format!("{line}; path planned by {}", o.planner_used.name())
+    } else {
+        line
+    }
 }
 
 /// One planner run in words (`compare` rows use the same words).

@@ -1,0 +1,153 @@
+//! The joint-space route of `plan`: [`apf_plan::RrtConnect`] over joint angles, with the whole
+//! arm's clearance ([`ArmModel`]) as its configuration space ([`ArmSpace`]).
+//!
+//! Beyond the paper (docs/PAPER.md §5 plans the tool point only). `run::plan` takes this route
+//! where no tool-space plan verifies: the tool may tilt between the ends, the elbow may change
+//! branch, and any chain (the paper's arm or a custom one) can use it, since it needs IK at the
+//! two ends only.
+//!
+//! # Soundness of the edges
+//!
+//! The clearance of a configuration is the worst reading of [`ArmModel::check`] against its
+//! requirement ([`crate::arm::ArmCheck::worst`]: obstacle clearance minus `planner.clearance`,
+//! the ground and self slacks): each reading changes by at most the distance the arm travels
+//! (crate::arm's module docs), so their minimum does too. Along the straight joint-space segment
+//! `a`-`b` no arm point moves farther than `sum_j r_j |b_j - a_j|`, with `r_j` =
+//! `Chain::axis_radii` (the bound verification uses between samples): that is
+//! [`ArmSpace::travel_bound`], and RRT-Connect certifies every edge with it. A rest-to-rest
+//! trajectory follows these joint-space lines exactly, so the certificate carries over to the
+//! executed motion; verification checks it independently anyway.
+
+use apf_plan::{ConfigSpace, JointPlan, PlanError, RrtConnect, RrtConnectOptions};
+
+use crate::arm::ArmModel;
+
+/// Longest extension of the joint-space search (rad, Euclidean over the joints).
+pub const JOINT_STEP: f64 = 0.1;
+
+/// Most iterations of one joint-space search (one pair of end configurations).
+pub const JOINT_MAX_ITERATIONS: usize = 3000;
+
+/// Most halvings of an inconclusive joint-space edge piece: a piece of [`JOINT_STEP`] is
+/// certified down to about 6e-6 rad, so that edges near a reading of almost zero (the tool tip
+/// resting on the ground at an end) can still be certified.
+pub const JOINT_MAX_DEPTH: u32 = 14;
+
+/// Most pairs of end configurations (start branch, goal branch) tried, nearest pairs first.
+pub const MAX_END_PAIRS: usize = 4;
+
+/// The whole arm's configuration space: the chain's joint limits (widened by
+/// [`dh_kin::LIMIT_TOLERANCE`], as every limit check allows), the worst whole-arm reading as
+/// the clearance, the axis radii as the travel bound (module docs).
+#[derive(Debug, Clone)]
+pub struct ArmSpace<'a> {
+    model: &'a ArmModel<'a>,
+    bounds: Vec<(f64, f64)>,
+    radii: Vec<f64>,
+}
+
+impl<'a> ArmSpace<'a> {
+    /// The space of `model`'s chain.
+    #[must_use]
+    pub fn new(model: &'a ArmModel<'a>) -> Self {
+        let chain = model.chain();
+        let bounds = chain
+            .joints()
+            .iter()
+            .map(|j| {
+                (
+                    j.min - dh_kin::LIMIT_TOLERANCE,
+                    j.max + dh_kin::LIMIT_TOLERANCE,
+                )
+            })
+            .collect();
+        Self {
+            model,
+            bounds,
+            radii: chain.axis_radii(),
+        }
+    }
+
+    /// The model.
+    #[must_use]
+    pub fn model(&self) -> &ArmModel<'a> {
+        self.model
+    }
+}
+
+impl ConfigSpace for ArmSpace<'_> {
+    fn dim(&self) -> usize {
+        self.bounds.len()
+    }
+
+    fn bounds(&self) -> &[(f64, f64)] {
+        &self.bounds
+    }
+
+    fn clearance(&self, q: &[f64]) -> f64 {
+        match self.model.check(q) {
+            Ok(c) => c
+                .worst(self.model.clearance())
+                .map_or(f64::INFINITY, |(shortfall, _)| shortfall),
+            Err(_) => f64::NEG_INFINITY,
+        }
+    }
+
+    fn travel_bound(&self, a: &[f64], b: &[f64]) -> f64 {
+        self.radii
+            .iter()
+            .zip(a.iter().zip(b))
+            .map(|(r, (x, y))| r * (y - x).abs())
+            .sum()
+    }
+}
+
+/// Joint-space distance (Euclidean, rad).
+fn distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (y - x) * (y - x))
+        .sum::<f64>()
+        .sqrt()
+}
+
+/// Plans a whole-arm motion in joint space from one of `starts` to one of `goals` (end
+/// configurations, rad; the caller's IK solutions): the pairs nearest in joint space first, at
+/// most [`MAX_END_PAIRS`], each with [`RrtConnect`] ([`JOINT_STEP`], [`JOINT_MAX_ITERATIONS`],
+/// [`JOINT_MAX_DEPTH`], greedy certified shortcutting; margin 0: the clearance already holds
+/// the requirement), seeded from `seed` (the pair's rank added) and bounded by `time_budget_s`
+/// per pair. Returns the first run that reaches its goal; `None` when none does (or there is
+/// no pair).
+///
+/// # Errors
+/// [`PlanError`] for end configurations the planner rejects (wrong length, outside the joint
+/// limits, non-finite).
+pub fn plan_joint_space(
+    space: &ArmSpace<'_>,
+    starts: &[Vec<f64>],
+    goals: &[Vec<f64>],
+    seed: u64,
+    time_budget_s: f64,
+) -> Result<Option<JointPlan>, PlanError> {
+    let mut pairs: Vec<(f64, &Vec<f64>, &Vec<f64>)> = starts
+        .iter()
+        .flat_map(|s| goals.iter().map(move |g| (distance(s, g), s, g)))
+        .collect();
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (rank, (_, start, goal)) in pairs.into_iter().take(MAX_END_PAIRS).enumerate() {
+        let planner = RrtConnect::new(RrtConnectOptions {
+            seed: seed.wrapping_add(rank as u64),
+            max_iterations: JOINT_MAX_ITERATIONS,
+            time_budget_s,
+            step: JOINT_STEP,
+            margin: 0.0,
+            max_depth: JOINT_MAX_DEPTH,
+            shortcut: true,
+        })?;
+        let plan = planner.plan(space, start, goal)?;
+        if plan.status.is_reached() {
+            return Ok(Some(plan));
+        }
+    }
+    Ok(None)
+}
