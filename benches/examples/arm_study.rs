@@ -473,6 +473,7 @@ fn long_search(s: &Scenario) -> Option<f64> {
                     margin: 0.0,
                     max_depth: LONG_DEPTH,
                     shortcut: true,
+                    smoothing_rounds: 0,
                 })
                 .expect("options");
                 let Ok(plan) = planner.plan(&space, start, goal) else {
@@ -549,6 +550,9 @@ fn main() {
     let scenes: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(210);
     let link_radius_cm: f64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(1.0);
     let verbose = std::env::var_os("STUDY_VERBOSE").is_some();
+    // STUDY_QUICK: the improved APF only, no long search (to find scenes of a route).
+    let quick = std::env::var_os("STUDY_QUICK").is_some();
+    let methods = if quick { 1 } else { METHODS.len() };
     let mut rejected = 0;
     let mut given_up = 0;
     // Per kind: scenes, clear motion found by the long search.
@@ -568,8 +572,11 @@ fn main() {
         };
         rejected += draws;
         let s = parse(&text).expect("drawn scene parses");
-        let runs: Vec<Run> = METHODS.iter().map(|&m| plan_with(&text, m)).collect();
-        let long = long_search(&s);
+        let runs: Vec<Run> = METHODS[..methods]
+            .iter()
+            .map(|&m| plan_with(&text, m))
+            .collect();
+        let long = if quick { None } else { long_search(&s) };
         kinds[kind][0] += 1;
         kinds[kind][1] += usize::from(long.is_some());
         let best = runs
@@ -595,6 +602,9 @@ fn main() {
                     long
                 );
             }
+        }
+        if verbose && runs.iter().any(|r| r.used == Some(PlannerUsed::JointSpace)) {
+            eprintln!("seed {seed}: joint-space scene\n{text}");
         }
         if verbose {
             eprintln!(
@@ -622,7 +632,7 @@ fn main() {
         "| planner | verified where a motion exists | verified, none found | tool point | tool-space arm | joint space | median length / best | 90th pct | median length / straight | median time ms | 90th pct ms | max ms |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
-    for m in 0..3 {
+    for m in 0..methods {
         println!(
             "| {} | {} of {} ({:.1} %) | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} |",
             METHODS[m].name(),

@@ -13,7 +13,8 @@
 //! times at most; an edge still inconclusive then is refused). [`RrtConnect`] grows a tree
 //! from each end (Kuffner & LaValle 2000: extend one toward a random sample, connect the
 //! other greedily toward the new node, swap), then shortcuts the path greedily with
-//! certified edges (deterministic).
+//! certified edges and, when [`RrtConnectOptions::smoothing_rounds`] asks for it, with random
+//! partial shortcuts between points along the path (seeded; deterministic).
 
 use std::time::Instant;
 
@@ -93,6 +94,10 @@ pub struct RrtConnectOptions {
     pub max_depth: u32,
     /// Shorten the path greedily with certified edges.
     pub shortcut: bool,
+    /// Rounds of random partial shortcuts after the greedy one (0: none): two points drawn
+    /// along the path (ChaCha8 from `seed`, a stream of its own), joined by a straight edge
+    /// when it is certified; bounded by the rounds and the time budget.
+    pub smoothing_rounds: usize,
 }
 
 impl Default for RrtConnectOptions {
@@ -105,6 +110,7 @@ impl Default for RrtConnectOptions {
             margin: 0.0,
             max_depth: MAX_BISECTION_DEPTH,
             shortcut: true,
+            smoothing_rounds: 0,
         }
     }
 }
@@ -271,6 +277,66 @@ pub fn certify_joint_edge(
         prev = next;
     }
     out
+}
+
+/// Stream offset of the smoothing's random draws (apart from the tree growth's).
+const SMOOTHING_STREAM: u64 = 1;
+
+/// The point at fraction `u` of the path's length, and the index of its edge.
+fn along(path: &[Vec<f64>], u: f64) -> (usize, Vec<f64>) {
+    let total: f64 = path.windows(2).map(|w| dist(&w[0], &w[1])).sum();
+    let mut left = u * total;
+    let mut q = Vec::new();
+    for (i, w) in path.windows(2).enumerate() {
+        let l = dist(&w[0], &w[1]);
+        if left <= l || i + 2 == path.len() {
+            let t = if l > 0.0 {
+                (left / l).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            lerp_into(&mut q, &w[0], &w[1], t);
+            return (i, q);
+        }
+        left -= l;
+    }
+    (0, path[0].clone())
+}
+
+/// Random partial shortcuts: `rounds` times, two points along the path, replaced by the
+/// straight edge between them when `clear` certifies it (the path only gets shorter).
+fn smooth(
+    mut path: Vec<Vec<f64>>,
+    rounds: usize,
+    seed: u64,
+    clear: &dyn Fn(&Vec<f64>, &Vec<f64>) -> bool,
+    out_of_time: &dyn Fn() -> bool,
+) -> Vec<Vec<f64>> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(SMOOTHING_STREAM);
+    for _ in 0..rounds {
+        if path.len() < 3 || out_of_time() {
+            break;
+        }
+        let (u, v) = (unit_f64(&mut rng), unit_f64(&mut rng));
+        let ((i, a), (j, b)) = (along(&path, u.min(v)), along(&path, u.max(v)));
+        if j <= i || !clear(&a, &b) {
+            continue;
+        }
+        let mut next = path[..=i].to_vec();
+        for q in [a, b] {
+            if next.last() != Some(&q) {
+                next.push(q);
+            }
+        }
+        for q in &path[j + 1..] {
+            if next.last() != Some(q) {
+                next.push(q.clone());
+            }
+        }
+        path = next;
+    }
+    path
 }
 
 /// RRT-Connect in a caller's [`ConfigSpace`] (see the module docs).
@@ -496,6 +562,17 @@ impl RrtConnect {
             |a: &Vec<f64>, b: &Vec<f64>| edge(a, b, space.clearance(a), space.clearance(b));
         let path = if o.shortcut && path.len() > 2 {
             shortcut(&path, &|a, b| clear_of(a, b).clear, &out_of_time)
+        } else {
+            path
+        };
+        let path = if o.smoothing_rounds > 0 && path.len() > 2 {
+            smooth(
+                path,
+                o.smoothing_rounds,
+                o.seed,
+                &|a, b| clear_of(a, b).clear,
+                &out_of_time,
+            )
         } else {
             path
         };

@@ -329,8 +329,9 @@ impl<'a> ArmModel<'a> {
     /// radius (m); `None` without obstacles.
     ///
     /// Each piece-obstacle pair is minimised exactly by golden section (convex fields). A
-    /// pair whose lower bound `distance(midpoint) - L length/2` cannot beat the best so far
-    /// is skipped; pairs are visited nearest bound first.
+    /// pair whose lower bound from the distances at its ends and middle (Lipschitz and
+    /// convexity, see `piece_lower_bound`) cannot beat the best so far is skipped; pairs are
+    /// visited nearest bound first.
     #[must_use]
     pub fn obstacle_reading(&self, points: &[DVec3]) -> Option<ArmReading> {
         if let Some(index) = &self.index {
@@ -517,16 +518,18 @@ fn closest_on_pieces<'f>(
             .min_by(|a, b| a.0.total_cmp(&b.0));
     }
     let mut pairs: Vec<(f64, usize, usize, &dyn DistanceField)> = Vec::new();
-    for (i, w) in points.windows(2).enumerate() {
-        let half = 0.5 * (w[1] - w[0]).length();
-        let mid = w[0].lerp(w[1], 0.5);
-        for (o, field) in obstacles.clone() {
-            pairs.push((
-                field.distance(mid) - field.lipschitz() * half - inflate,
-                i,
-                o,
-                field,
-            ));
+    let mut at_points = Vec::with_capacity(points.len());
+    for (o, field) in obstacles.clone() {
+        at_points.clear();
+        at_points.extend(points.iter().map(|&p| field.distance(p)));
+        for (i, w) in points.windows(2).enumerate() {
+            let half = 0.5 * (w[1] - w[0]).length();
+            let mid = field.distance(w[0].lerp(w[1], 0.5));
+            let bound = piece_lower_bound(
+                [at_points[i], mid, at_points[i + 1]],
+                field.lipschitz() * half,
+            );
+            pairs.push((bound - inflate, i, o, field));
         }
     }
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -541,6 +544,20 @@ fn closest_on_pieces<'f>(
         }
     }
     best
+}
+
+/// Lower bound of a convex, `L`-Lipschitz function along a piece from its values `[f0, fm,
+/// f1]` at the start, the middle and the end, with `lh = L · half length`: on each half the
+/// larger of the Lipschitz bound (`(f0 + fm - lh) / 2` on the first) and the convexity bound
+/// (the chord through the middle and the far end, extended: `min(fm, 2 fm - f1)` on the
+/// first); the smaller over the halves. A NaN value gives `-inf`.
+fn piece_lower_bound([f0, fm, f1]: [f64; 3], lh: f64) -> f64 {
+    if f0.is_nan() || fm.is_nan() || f1.is_nan() {
+        return f64::NEG_INFINITY;
+    }
+    let first = (0.5 * (f0 + fm - lh)).max(fm.min(2.0 * fm - f1));
+    let second = (0.5 * (fm + f1 - lh)).max(fm.min(2.0 * fm - f0));
+    first.min(second)
 }
 
 /// [`closest_on_pieces`] through the obstacle index: per piece the obstacle with the
@@ -915,5 +932,63 @@ impl DistanceField for ToolSpaceField<'_> {
 
     fn lipschitz(&self) -> f64 {
         self.space.lipschitz
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use apf_plan::{Cuboid, Cylinder, Sphere};
+
+    /// A deterministic stream in [0, 1) (splitmix64), enough for these geometric cases.
+    fn unit(state: &mut u64) -> f64 {
+        *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        (z ^ (z >> 31)) as f64 / 2f64.powi(64)
+    }
+
+    #[test]
+    fn piece_lower_bound_never_exceeds_the_densely_sampled_minimum() {
+        let sphere = Sphere::new(DVec3::new(0.1, 0.0, 0.2), 0.05).unwrap();
+        let pole = Cylinder::new(DVec3::new(0.2, 0.1, 0.2), 0.02, 0.4).unwrap();
+        let block = Cuboid::new(DVec3::new(0.0, 0.2, 0.3), DVec3::new(0.03, 0.04, 0.05)).unwrap();
+        let fields: [&dyn DistanceField; 3] = [&sphere, &pole, &block];
+        let mut state = 7;
+        let mut tight = 0;
+        for case in 0..3000 {
+            let field = fields[case % 3];
+            let mut point = || {
+                DVec3::new(unit(&mut state), unit(&mut state), unit(&mut state)) * 0.6
+                    - DVec3::splat(0.2)
+            };
+            let (a, b) = (point(), point());
+            let values = [
+                field.distance(a),
+                field.distance(a.lerp(b, 0.5)),
+                field.distance(b),
+            ];
+            let bound = piece_lower_bound(values, field.lipschitz() * 0.5 * (b - a).length());
+            let dense = (0..=2000)
+                .map(|k| field.distance(a.lerp(b, f64::from(k) / 2000.0)))
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                bound <= dense + 1e-12,
+                "case {case}: bound {bound} > {dense}"
+            );
+            // Never looser than the midpoint's Lipschitz bound it replaced.
+            let midpoint = values[1] - field.lipschitz() * 0.5 * (b - a).length();
+            assert!(
+                bound >= midpoint - 1e-12,
+                "case {case}: {bound} < {midpoint}"
+            );
+            tight += usize::from(bound > midpoint + 1e-3);
+        }
+        assert!(tight > 1000, "{tight} of 3000 tighter by 1 mm");
+        assert_eq!(
+            piece_lower_bound([1.0, f64::NAN, 1.0], 0.1),
+            f64::NEG_INFINITY
+        );
     }
 }

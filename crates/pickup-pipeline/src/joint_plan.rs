@@ -22,28 +22,46 @@ use apf_plan::{ConfigSpace, JointPlan, PlanError, RrtConnect, RrtConnectOptions}
 
 use crate::arm::ArmModel;
 
-/// Longest extension of the joint-space search (rad, Euclidean over the joints).
-pub const JOINT_STEP: f64 = 0.1;
+/// Longest extension of the joint-space search (m, Euclidean in the scaled coordinates of
+/// [`ArmSpace`], about the arm's travel).
+pub const JOINT_STEP: f64 = 0.04;
+
+/// Smallest scale of a joint's coordinate in [`ArmSpace`] (m per rad): a joint that moves
+/// (almost) nothing, such as a tool roll, still counts in the search's metric.
+pub const MIN_JOINT_SCALE: f64 = 0.05;
 
 /// Most iterations of one joint-space search (one pair of end configurations).
 pub const JOINT_MAX_ITERATIONS: usize = 3000;
 
 /// Most halvings of an inconclusive joint-space edge piece: a piece of [`JOINT_STEP`] is
-/// certified down to about 6e-6 rad, so that edges near a reading of almost zero (the tool tip
+/// certified down to about 2.4e-6 m, so that edges near a reading of almost zero (the tool tip
 /// resting on the ground at an end) can still be certified.
 pub const JOINT_MAX_DEPTH: u32 = 14;
+
+/// Rounds of random certified shortcuts after the greedy one
+/// ([`RrtConnectOptions::smoothing_rounds`]).
+pub const JOINT_SMOOTHING_ROUNDS: usize = 150;
+
+/// Clearance (m) beyond the requirement that the joint-space path keeps where its ends allow
+/// (at most half of each end's own): room for verification, which samples the executed
+/// motion differently and cannot certify a reading that touches zero.
+pub const JOINT_MARGIN: f64 = 1e-3;
 
 /// Most pairs of end configurations (start branch, goal branch) tried, nearest pairs first.
 pub const MAX_END_PAIRS: usize = 4;
 
-/// The whole arm's configuration space: the chain's joint limits (widened by
-/// [`dh_kin::LIMIT_TOLERANCE`], as every limit check allows), the worst whole-arm reading as
-/// the clearance, the axis radii as the travel bound (module docs).
+/// The whole arm's configuration space in scaled coordinates `u_j = s_j q_j` (m), with
+/// `s_j = max(r_j, MIN_JOINT_SCALE)` and `r_j` the chain's axis radii, so that the search's
+/// Euclidean metric, its step and its shortcuts weigh each joint by how far it moves the arm:
+/// the chain's joint limits (widened by [`dh_kin::LIMIT_TOLERANCE`], as every limit check
+/// allows), scaled; the worst whole-arm reading as the clearance; the travel bound
+/// `sum_j r_j |dq_j| = sum_j (r_j / s_j) |du_j|` (module docs).
 #[derive(Debug, Clone)]
 pub struct ArmSpace<'a> {
     model: &'a ArmModel<'a>,
     bounds: Vec<(f64, f64)>,
     radii: Vec<f64>,
+    scale: Vec<f64>,
 }
 
 impl<'a> ArmSpace<'a> {
@@ -51,21 +69,37 @@ impl<'a> ArmSpace<'a> {
     #[must_use]
     pub fn new(model: &'a ArmModel<'a>) -> Self {
         let chain = model.chain();
+        let radii = chain.axis_radii();
+        let scale: Vec<f64> = radii.iter().map(|r| r.max(MIN_JOINT_SCALE)).collect();
         let bounds = chain
             .joints()
             .iter()
-            .map(|j| {
+            .zip(&scale)
+            .map(|(j, s)| {
                 (
-                    j.min - dh_kin::LIMIT_TOLERANCE,
-                    j.max + dh_kin::LIMIT_TOLERANCE,
+                    s * (j.min - dh_kin::LIMIT_TOLERANCE),
+                    s * (j.max + dh_kin::LIMIT_TOLERANCE),
                 )
             })
             .collect();
         Self {
             model,
             bounds,
-            radii: chain.axis_radii(),
+            radii,
+            scale,
         }
+    }
+
+    /// The scaled coordinates (m) of joint angles `q` (rad).
+    #[must_use]
+    pub fn to_coordinates(&self, q: &[f64]) -> Vec<f64> {
+        q.iter().zip(&self.scale).map(|(q, s)| q * s).collect()
+    }
+
+    /// The joint angles (rad) of scaled coordinates `u` (m).
+    #[must_use]
+    pub fn to_angles(&self, u: &[f64]) -> Vec<f64> {
+        u.iter().zip(&self.scale).map(|(u, s)| u / s).collect()
     }
 
     /// The model.
@@ -84,8 +118,8 @@ impl ConfigSpace for ArmSpace<'_> {
         &self.bounds
     }
 
-    fn clearance(&self, q: &[f64]) -> f64 {
-        match self.model.check(q) {
+    fn clearance(&self, u: &[f64]) -> f64 {
+        match self.model.check(&self.to_angles(u)) {
             Ok(c) => c
                 .worst(self.model.clearance())
                 .map_or(f64::INFINITY, |(shortfall, _)| shortfall),
@@ -96,13 +130,14 @@ impl ConfigSpace for ArmSpace<'_> {
     fn travel_bound(&self, a: &[f64], b: &[f64]) -> f64 {
         self.radii
             .iter()
+            .zip(&self.scale)
             .zip(a.iter().zip(b))
-            .map(|(r, (x, y))| r * (y - x).abs())
+            .map(|((r, s), (x, y))| r / s * (y - x).abs())
             .sum()
     }
 }
 
-/// Joint-space distance (Euclidean, rad).
+/// Euclidean distance of two coordinate vectors.
 fn distance(a: &[f64], b: &[f64]) -> f64 {
     a.iter()
         .zip(b)
@@ -112,11 +147,13 @@ fn distance(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Plans a whole-arm motion in joint space from one of `starts` to one of `goals` (end
-/// configurations, rad; the caller's IK solutions): the pairs nearest in joint space first, at
-/// most [`MAX_END_PAIRS`], each with [`RrtConnect`] ([`JOINT_STEP`], [`JOINT_MAX_ITERATIONS`],
-/// [`JOINT_MAX_DEPTH`], greedy certified shortcutting; margin 0: the clearance already holds
-/// the requirement), seeded from `seed` (the pair's rank added) and bounded by `time_budget_s`
-/// per pair. Returns the first run that reaches its goal; `None` when none does (or there is
+/// configurations, rad; the caller's IK solutions; the path returned in rad, its statistics
+/// in the scaled coordinates of [`ArmSpace`]): the pairs nearest first, at most
+/// [`MAX_END_PAIRS`], each with [`RrtConnect`] ([`JOINT_STEP`], [`JOINT_MAX_ITERATIONS`],
+/// [`JOINT_MAX_DEPTH`], greedy and then [`JOINT_SMOOTHING_ROUNDS`] random certified
+/// shortcuts; margin [`JOINT_MARGIN`] or half the ends' clearance, beyond the requirement the
+/// clearance holds), seeded from `seed` (the pair's rank added) and bounded by
+/// `time_budget_s` per pair. Returns the first run that reaches its goal; `None` when none does (or there is
 /// no pair).
 ///
 /// # Errors
@@ -129,23 +166,35 @@ pub fn plan_joint_space(
     seed: u64,
     time_budget_s: f64,
 ) -> Result<Option<JointPlan>, PlanError> {
+    let (starts, goals): (Vec<_>, Vec<_>) = (
+        starts.iter().map(|q| space.to_coordinates(q)).collect(),
+        goals.iter().map(|q| space.to_coordinates(q)).collect(),
+    );
     let mut pairs: Vec<(f64, &Vec<f64>, &Vec<f64>)> = starts
         .iter()
         .flat_map(|s| goals.iter().map(move |g| (distance(s, g), s, g)))
         .collect();
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
     for (rank, (_, start, goal)) in pairs.into_iter().take(MAX_END_PAIRS).enumerate() {
+        let ends = space.clearance(start).min(space.clearance(goal));
+        let margin = if ends >= 0.0 {
+            JOINT_MARGIN.min(0.5 * ends)
+        } else {
+            0.0
+        };
         let planner = RrtConnect::new(RrtConnectOptions {
             seed: seed.wrapping_add(rank as u64),
             max_iterations: JOINT_MAX_ITERATIONS,
             time_budget_s,
             step: JOINT_STEP,
-            margin: 0.0,
+            margin,
             max_depth: JOINT_MAX_DEPTH,
             shortcut: true,
+            smoothing_rounds: JOINT_SMOOTHING_ROUNDS,
         })?;
-        let plan = planner.plan(space, start, goal)?;
+        let mut plan = planner.plan(space, start, goal)?;
         if plan.status.is_reached() {
+            plan.path = plan.path.iter().map(|u| space.to_angles(u)).collect();
             return Ok(Some(plan));
         }
     }

@@ -11,7 +11,7 @@ use crate::html::HtmlTable;
 use crate::output::{OutputError, write_set};
 use crate::plot::{Panel, PlotError, Series, render};
 use crate::run::PipelineError;
-use crate::run::{Outcome, PlannerRun};
+use crate::run::{Outcome, PlannerRun, PlannerUsed};
 use crate::scenario::Scenario;
 use crate::summary;
 
@@ -386,7 +386,13 @@ pub fn json(o: &Outcome) -> JsonReport {
         .into(),
         failures: violation_failures(s, v),
         units: units_json(s),
-        planner: planner_json(s, &o.planner),
+        planner: JsonPlanner {
+            method: match o.planner_used {
+                PlannerUsed::JointSpace => "rrt-connect".to_string(),
+                _ => o.planner.method.name().to_string(),
+            },
+            ..planner_json(s, &o.planner)
+        },
         planner_used: o.planner_used.is_whole_arm().then(|| o.planner_used.name()),
         path: o.path.iter().map(|&p| point(s, p)).collect(),
         joints: o

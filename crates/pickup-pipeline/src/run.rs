@@ -776,7 +776,7 @@ fn end_configurations(
     };
     candidates
         .into_iter()
-        .filter(|q| space.clearance(q) >= 0.0)
+        .filter(|q| space.clearance(&space.to_coordinates(q)) >= 0.0)
         .collect()
 }
 

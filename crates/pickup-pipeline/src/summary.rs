@@ -9,7 +9,7 @@ use glam::DVec3;
 
 use crate::display::{self, Format};
 use crate::html::{HtmlTable, Verdict};
-use crate::run::{Outcome, PlannerRun};
+use crate::run::{Outcome, PlannerRun, PlannerUsed};
 use crate::scenario::PlannerMethod;
 use crate::timing::LIMIT_SLACK;
 
@@ -88,15 +88,27 @@ pub fn baseline(o: &Outcome) -> Baseline {
 /// The planner's line: method, status, steps, length and the path's clearance.
 #[must_use]
 pub fn planner_line(o: &Outcome) -> String {
-    let line = planner_summary(
-        &Format::new(o.scenario.units),
-        &o.planner,
-        o.scenario.obstacles.is_empty(),
-    );
-    if o.planner_used.is_whole_arm() {
-        format!("{line}; path planned by {}", o.planner_used.name())
-    } else {
-        line
+    let f = Format::new(o.scenario.units);
+    let no_obstacle = o.scenario.obstacles.is_empty();
+    match o.planner_used {
+        PlannerUsed::ToolPoint(_) => planner_summary(&f, &o.planner, no_obstacle),
+        PlannerUsed::ToolSpaceArm(_) => format!(
+            "{} (whole arm, tool space)",
+            planner_summary(&f, &o.planner, no_obstacle)
+        ),
+        // The run's statistics are RRT-Connect's; its method is not a scenario planner.
+        _ => {
+            let stats = &o.planner.plan.stats;
+            format!(
+                "planner {}: {}, {} iterations, {} tree nodes, tool path length {}, {}",
+                o.planner_used.name(),
+                o.planner.plan.status.label(),
+                stats.steps,
+                stats.tree_nodes,
+                f.length(stats.length),
+                clearance_text(&f, o.planner.min_clearance, no_obstacle)
+            )
+        }
     }
 }
 

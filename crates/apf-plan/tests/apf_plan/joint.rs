@@ -404,3 +404,43 @@ fn bad_input_is_an_error() {
         "{msg}"
     );
 }
+
+#[test]
+fn smoothing_rounds_shorten_the_path_keep_every_edge_clear_and_are_deterministic() {
+    let space = disc_field();
+    let (start, goal) = ([0.1, 0.1], [0.95, 0.95]);
+    let mut shorter = 0;
+    for seed in 0..8 {
+        let plain = planner(seed, 0.01).plan(&space, &start, &goal).unwrap();
+        let smoothed = |rounds| {
+            RrtConnect::new(RrtConnectOptions {
+                seed,
+                margin: 0.01,
+                step: 0.05,
+                smoothing_rounds: rounds,
+                ..RrtConnectOptions::default()
+            })
+            .unwrap()
+            .plan(&space, &start, &goal)
+            .unwrap()
+        };
+        let plan = smoothed(200);
+        assert_eq!(plan.status, JointStatus::Reached, "seed {seed}");
+        recheck(&space, &plan, &start, &goal, 0.01);
+        // The test's own length: never longer than the greedy shortcut alone.
+        let length: f64 = plan
+            .path
+            .windows(2)
+            .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+            .sum();
+        assert!((length - plan.stats.length).abs() < 1e-12);
+        assert!(length <= plain.stats.length + 1e-12, "seed {seed}");
+        shorter += usize::from(length < plain.stats.length - 1e-6);
+        assert_eq!(
+            plan.path,
+            smoothed(200).path,
+            "seed {seed}: not deterministic"
+        );
+    }
+    assert!(shorter >= 4, "smoothing shortened {shorter} of 8 paths");
+}

@@ -4,6 +4,7 @@
 //! output re-checked here at every sample with this file's own distance code.
 
 mod independent;
+mod joint;
 mod model;
 mod pipeline;
 mod verification;

@@ -1,0 +1,216 @@
+//! The joint-space route of `run::plan` (RRT-Connect over the whole arm's configurations):
+//! a custom chain whose links hit a sphere, a paper-arm scene that no tool-held motion
+//! solves, and a property test: every plan `pickup plan` would return with exit 0 (a
+//! verified outcome) passes this suite's own re-check of the whole arm at every output
+//! sample: obstacles, the ground and self-collision, with `independent`'s distance code (no
+//! arm.rs).
+
+use glam::DVec3;
+use pickup_pipeline::report;
+use pickup_pipeline::run::{self, Outcome, PlannerUsed};
+use pickup_pipeline::scenario::{self, BranchChoice, Obstacle, Scenario};
+use rand_chacha::ChaCha8Rng;
+use rand_core::{RngCore, SeedableRng};
+use test_support::unit_f64;
+
+use crate::independent::{capsule_clearance, segment_segment, signed_distance};
+
+/// Slack of the re-check (m): its dense sampling's step and FK rounding.
+const RECHECK_SLACK: f64 = 3e-4;
+
+/// How far the tool tip may be below the ground at an end (m): `arm::GROUND_TOUCH_TOLERANCE`.
+const TIP_TOUCH_SLACK: f64 = 1e-4;
+
+/// Points of the arm polyline that no joint moves (the base column), found here by FK at
+/// two configurations.
+fn fixed_points(o: &Outcome) -> usize {
+    let dof = o.robot.dof();
+    let a = o.robot.chain().link_points(&vec![0.0; dof]).expect("fk");
+    let b = o.robot.chain().link_points(&vec![0.7; dof]).expect("fk");
+    a.iter()
+        .zip(&b)
+        .take_while(|(p, q)| (**p - **q).length() < 1e-12)
+        .count()
+}
+
+/// Re-checks every output sample of a verified outcome: every arm piece (dh-kin's link
+/// points, capsules of the link radius) keeps the required clearance from every obstacle;
+/// with a ground, every moving point is above it by the radius and the clearance and the tool
+/// tip is not below it; no two non-adjacent pieces (pieces between them longer than two
+/// radii, not both in the base) closer than two radii. Returns the samples checked.
+fn recheck_arm(o: &Outcome) -> usize {
+    let s = &o.scenario;
+    let r = o.robot.link_radius;
+    let fixed = fixed_points(o);
+    let mut checked = 0;
+    for sample in o.trajectory.sample(s.output.sample_rate).expect("samples") {
+        let p = o.robot.chain().link_points(&sample.position).expect("fk");
+        let lengths: Vec<f64> = p.windows(2).map(|w| (w[1] - w[0]).length()).collect();
+        for obstacle in &s.obstacles {
+            if let Obstacle::Ground { height } = *obstacle {
+                for (k, point) in p.iter().enumerate().skip(fixed.saturating_sub(1)) {
+                    let above = signed_distance(obstacle, *point);
+                    if k + 1 == p.len() {
+                        assert!(
+                            above >= -TIP_TOUCH_SLACK,
+                            "{}: tip below ground {height}",
+                            s.name
+                        );
+                    } else {
+                        assert!(
+                            above - r >= s.planner.clearance - RECHECK_SLACK,
+                            "{}: t = {}: point {k} is {above} m above the ground",
+                            s.name,
+                            sample.t
+                        );
+                    }
+                }
+                continue;
+            }
+            for w in p.windows(2) {
+                let c = capsule_clearance(obstacle, w[0], w[1], r);
+                assert!(
+                    c >= s.planner.clearance - RECHECK_SLACK,
+                    "{}: t = {}: a piece is {c} m from {obstacle:?}",
+                    s.name,
+                    sample.t
+                );
+            }
+        }
+        for i in 0..lengths.len() {
+            for j in i + 2..lengths.len() {
+                let between: f64 = lengths[i + 1..j].iter().sum();
+                if between < 2.0 * r || j + 1 < fixed {
+                    continue;
+                }
+                let d = segment_segment(p[i], p[i + 1], p[j], p[j + 1]);
+                assert!(
+                    d >= 2.0 * r - RECHECK_SLACK,
+                    "{}: t = {}: pieces {i} and {j} are {d} m apart",
+                    s.name,
+                    sample.t
+                );
+            }
+        }
+        checked += 1;
+    }
+    checked
+}
+
+/// A planar three-joint custom chain (modified D-H, two 0.3 m links) whose numeric IK keeps
+/// the elbow on the side of a sphere: the tool's straight line is 17 cm from it, the elbow
+/// passes through it.
+const CUSTOM_CHAIN: &str = "[robot]\nconvention = \"modified\"\nlinks = [{ a = 0 }, { a = 0.3 }, { a = 0.3 }]\n\
+max_velocity = [60, 60, 60]\nmax_acceleration = [60, 60, 60]\n[task]\nstart = [0.45, -0.2, 0]\n\
+goal = [0.45, 0.2, 0]\ntool = { approach = \"free\" }\n[[obstacles]]\nshape = \"sphere\"\n\
+center = [0.246, 0.172, 0]\nradius = 0.03\n[timing]\nmethod = \"exact\"\n[output]\nsample_rate = 200\n";
+
+#[test]
+fn a_custom_chain_whose_elbow_hits_a_sphere_is_replanned_in_joint_space() {
+    let s = scenario::parse(CUSTOM_CHAIN, "custom.toml", "custom").expect("valid");
+    assert!(run::geometry_problems(&s).is_empty());
+    let o = run::plan(&s).expect("plan");
+    assert!(o.verified(), "{:?}", o.verification.violations(s.units));
+    assert_eq!(o.planner_used, PlannerUsed::JointSpace);
+    assert!(o.whole_arm);
+    assert!(recheck_arm(&o) > 100);
+    // The plan ends where the task says (FK of the last output sample, this suite's check).
+    let last = o.joints.last().expect("joints");
+    assert!((o.robot.tool_position(last).expect("fk") - s.task.goal).length() < 1e-6);
+    let json = serde_json::to_value(report::json(&o)).expect("json");
+    assert_eq!(json["planner_used"], "rrt-connect (whole arm, joint space)");
+    assert_eq!(json["planner"]["method"], "rrt-connect");
+}
+
+/// A box at the upper arm's height that no tool-held motion on the elbow-up branch clears
+/// (arm study, seed 202).
+const BOX_SCENE: &str = "[units]\nlength = \"cm\"\n[robot]\npreset = \"paper-5dof\"\nlink_radius = 1\n\
+[task]\nbranch = \"elbow-up\"\nstart = [28.2739, -12.2803, 8.5081]\ngoal = [31.0433, 29.0540, 7.7544]\n\
+[[obstacles]]\nshape = \"box\"\ncenter = [20.8647, 1.9562, 33.3626]\nhalf_extents = [2.8267, 2.4132, 3.8077]\n\
+[planner]\nmethod = \"improved-apf\"\nmode = \"spatial\"\nstep = 2\n[timing]\nmethod = \"exact\"\n\
+[output]\nsample_rate = 100\n";
+
+#[test]
+fn a_box_no_held_tool_motion_clears_is_passed_in_joint_space_deterministically() {
+    let s = scenario::parse(BOX_SCENE, "box.toml", "box").expect("valid");
+    let o = run::plan(&s).expect("plan");
+    assert!(o.verified(), "{:?}", o.verification.violations(s.units));
+    assert_eq!(o.planner_used, PlannerUsed::JointSpace);
+    assert!(recheck_arm(&o) > 50);
+    // The executed tool path follows the reported path within the tolerance.
+    assert!(o.path_deviation <= s.planner.path_tolerance_or_default() + 1e-9);
+    // Same seed, same motion.
+    let again = run::plan(&s).expect("plan");
+    assert_eq!(again.joints, o.joints);
+}
+
+fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
+    lo + (hi - lo) * unit_f64(rng.next_u64())
+}
+
+/// Seeded scenes that block the links (poles, boxes, spheres at the elbow's height), with the
+/// ground at z = 0 and 1.5 cm links.
+fn property_scene(rng: &mut ChaCha8Rng, k: usize) -> Scenario {
+    let side = if k % 2 == 0 { 1.0 } else { -1.0 };
+    let end = |rng: &mut ChaCha8Rng, sign: f64| {
+        let az = sign * uniform(rng, 20.0, 40.0).to_radians();
+        let rho = uniform(rng, 32.0, 42.0);
+        DVec3::new(rho * az.cos(), rho * az.sin(), uniform(rng, 0.0, 10.0))
+    };
+    let (a, b) = (end(rng, -side), end(rng, side));
+    let az = uniform(rng, -8.0, 8.0).to_radians();
+    let r = uniform(rng, 14.0, 22.0);
+    let obstacle = match k % 3 {
+        0 => format!(
+            "shape = \"cylinder\"\ncenter = [{}, {}, 20]\nradius = {}\nheight = 40",
+            r * az.cos(),
+            r * az.sin(),
+            uniform(rng, 1.0, 2.0)
+        ),
+        1 => format!(
+            "shape = \"box\"\ncenter = [{}, {}, {}]\nhalf_extents = [2, 2, 3]",
+            r * az.cos(),
+            r * az.sin(),
+            uniform(rng, 26.0, 32.0)
+        ),
+        _ => format!(
+            "shape = \"sphere\"\ncenter = [{}, {}, {}]\nradius = {}",
+            r * az.cos(),
+            r * az.sin(),
+            uniform(rng, 28.0, 40.0),
+            uniform(rng, 2.0, 3.5)
+        ),
+    };
+    let text = format!(
+        "[units]\nlength = \"cm\"\n[robot]\npreset = \"paper-5dof\"\nlink_radius = 1.5\n\
+         [task]\nstart = [{}, {}, {}]\ngoal = [{}, {}, {}]\n[[obstacles]]\n{obstacle}\n\
+         [[obstacles]]\nshape = \"ground\"\nheight = 0\n[planner]\nmode = \"spatial\"\nstep = 2\n\
+         [timing]\nmethod = \"exact\"\n[output]\nsample_rate = 200\n",
+        a.x, a.y, a.z, b.x, b.y, b.z
+    );
+    let mut s = scenario::parse(&text, "property.toml", "property").expect("valid scene");
+    s.task.branch = BranchChoice::Auto;
+    s
+}
+
+#[test]
+fn every_plan_with_exit_0_passes_an_independent_whole_arm_recheck_at_every_sample() {
+    let mut rng = ChaCha8Rng::seed_from_u64(88);
+    let (mut verified, mut whole_arm, mut samples) = (0, 0, 0);
+    for k in 0..9 {
+        let s = property_scene(&mut rng, k);
+        if !run::geometry_problems(&s).is_empty() {
+            continue;
+        }
+        let Ok(o) = run::plan(&s) else { continue };
+        // `pickup plan` exits 0 exactly when the outcome is verified.
+        if o.verified() {
+            verified += 1;
+            whole_arm += usize::from(o.planner_used.is_whole_arm());
+            samples += recheck_arm(&o);
+        }
+    }
+    assert!(verified >= 5, "{verified} verified plans");
+    assert!(whole_arm >= 2, "{whole_arm} whole-arm replans among them");
+    assert!(samples > 1000, "{samples} samples re-checked");
+}
