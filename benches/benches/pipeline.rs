@@ -1,6 +1,13 @@
-//! End-to-end benchmarks of `pickup plan` on the paper's experiment 2 (without file I/O):
-//! planning, IK, timing (exact and the paper's GA), trajectory and verification at 1 kHz.
+//! End-to-end benchmarks of `pickup plan` (without file I/O): planning, IK, timing,
+//! trajectory and verification. The paper's experiment 2 (one obstacle; exact timing and the
+//! paper's GA; verification at 1 kHz), and the arm study's first scenes (`arm_scene_<seed>`,
+//! seeds 0 to 8, three of each kind: a tall pole, a box at upper-arm height, a sphere at the
+//! elbow; exact timing, 100 Hz), whose per-scene times give the median `plan` time of the
+//! whole-arm scenes.
 #![allow(missing_docs)]
+
+#[path = "../examples/arm_scenes/mod.rs"]
+mod arm_scenes;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -34,5 +41,27 @@ fn pipeline(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, pipeline);
+/// Arm-study scenes benchmarked: seeds `0..ARM_SCENES`.
+const ARM_SCENES: u64 = 9;
+
+fn arm_scenes(c: &mut Criterion) {
+    let mut group = c.benchmark_group("pipeline");
+    group.sample_size(10);
+    for seed in 0..ARM_SCENES {
+        let Some((text, _)) = arm_scenes::scene(seed, 1.0) else {
+            continue;
+        };
+        let s = arm_scenes::parse(&text).expect("study scene");
+        group.bench_function(format!("arm_scene_{seed}"), |b| {
+            b.iter(|| {
+                let o = run::plan(black_box(&s)).expect("plan");
+                assert!(o.verified());
+                o.timing.total()
+            });
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, pipeline, arm_scenes);
 criterion_main!(benches);

@@ -18,167 +18,34 @@
 //!
 //! A scene whose start or goal pose already collides (`run::end_pose_problems`) or whose
 //! straight tool line touches the obstacle is drawn again (counted). `plan` runs once per
-//! scenario planner (improved APF, classic APF, RRT*; spatial, 2 cm step; timing exact;
+//! scenario planner (improved APF, classic APF, and RRT* on the first 60 scenes; spatial,
+//! 2 cm step; timing exact;
 //! 100 Hz verification), and reports which route produced the plan (`run::PlannerUsed`).
 //!
 //! Whether a clear motion exists is decided by this file's own long-budget search in joint
-//! space ([`StudySpace`]): `apf_plan::RrtConnect` (20 000 iterations, 0.05 rad step, four
-//! seeds) between the elbow-up end configurations, over a clearance written here (closed-form
+//! space ([`StudySpace`]): `apf_plan::RrtConnect` (10 000 iterations or 3 s, 0.05 rad step,
+//! two seeds) between the elbow-up end configurations, over a clearance written here (closed-form
 //! distances of the shapes, convex minimisation along every arm piece, segment distances for
 //! self-collision; no `ArmModel`, no tool-space field), every edge certified, each path then
 //! shortened by random certified shortcuts. Its shortest executed tool path (FK along the
 //! joint-space lines) is the "best found", with the planners' own verified motions.
 #![allow(missing_docs)]
 
-use std::fmt::Write as _;
+#[path = "arm_scenes/mod.rs"]
+mod arm_scenes;
+
 use std::time::Instant;
 
 use apf_plan::{ConfigSpace, RrtConnect, RrtConnectOptions, certify_joint_edge};
 use dh_kin::{Branch, Chain, PitchYawArm, PitchYawTarget};
 use glam::DVec3;
 use pickup_pipeline::run::{self, PlannerUsed};
-use pickup_pipeline::scenario::{self, BranchChoice, Obstacle, PlannerMethod, Scenario};
+use pickup_pipeline::scenario::{Obstacle, PlannerMethod, Scenario};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use test_support::unit_f64;
 
-fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
-    lo + (hi - lo) * unit_f64(rng.next_u64())
-}
-
-/// Most draws of one scene before it is given up.
-const MAX_DRAWS: usize = 100;
-
-/// Sample rate of the study's verification (Hz).
-const SAMPLE_RATE: f64 = 100.0;
-
-/// The kind names, by `seed % 3`.
-const KINDS: [&str; 3] = [
-    "tall pole",
-    "box at upper-arm height",
-    "sphere at the elbow",
-];
-
-fn point(rng: &mut ChaCha8Rng, side: f64) -> DVec3 {
-    let az = side * uniform(rng, 20.0, 45.0).to_radians();
-    let rho = uniform(rng, 0.30, 0.45);
-    DVec3::new(rho * az.cos(), rho * az.sin(), uniform(rng, 0.0, 0.12))
-}
-
-fn toml(start: DVec3, goal: DVec3, obstacle: &str, link_radius_cm: f64, method: &str) -> String {
-    let cm = |p: DVec3| {
-        format!(
-            "[{:.4}, {:.4}, {:.4}]",
-            p.x * 100.0,
-            p.y * 100.0,
-            p.z * 100.0
-        )
-    };
-    let mut s = String::new();
-    let _ = write!(
-        s,
-        "[units]\nlength = \"cm\"\n[robot]\npreset = \"paper-5dof\"\nlink_radius = {link_radius_cm}\n\
-         [task]\nstart = {}\ngoal = {}\n{obstacle}\n[planner]\nmethod = \"{method}\"\nmode = \"spatial\"\nstep = 2\n\
-         [timing]\nmethod = \"exact\"\n[output]\nsample_rate = {SAMPLE_RATE}\n",
-        cm(start),
-        cm(goal)
-    );
-    s
-}
-
-fn obstacle(rng: &mut ChaCha8Rng, kind: usize, start: DVec3, goal: DVec3) -> String {
-    let (a0, a1) = (start.y.atan2(start.x), goal.y.atan2(goal.x));
-    let az = a0 + (a1 - a0) * uniform(rng, 0.2, 0.8);
-    match kind {
-        0 => {
-            let rho = uniform(rng, 0.12, 0.25);
-            let h = uniform(rng, 0.30, 0.45);
-            format!(
-                "[[obstacles]]\nshape = \"cylinder\"\ncenter = [{:.4}, {:.4}, {:.4}]\nradius = {:.4}\nheight = {:.4}\n",
-                100.0 * rho * az.cos(),
-                100.0 * rho * az.sin(),
-                50.0 * h,
-                100.0 * uniform(rng, 0.01, 0.025),
-                100.0 * h
-            )
-        }
-        1 => {
-            let rho = uniform(rng, 0.10, 0.22);
-            format!(
-                "[[obstacles]]\nshape = \"box\"\ncenter = [{:.4}, {:.4}, {:.4}]\nhalf_extents = [{:.4}, {:.4}, {:.4}]\n",
-                100.0 * rho * az.cos(),
-                100.0 * rho * az.sin(),
-                100.0 * uniform(rng, 0.25, 0.35),
-                100.0 * uniform(rng, 0.02, 0.04),
-                100.0 * uniform(rng, 0.02, 0.04),
-                100.0 * uniform(rng, 0.02, 0.05)
-            )
-        }
-        _ => {
-            let arm = PitchYawArm::paper();
-            let mid = start.lerp(goal, 0.5);
-            let elbow = arm
-                .ik(&PitchYawTarget::vertical(mid))
-                .ok()
-                .and_then(|s| s.first().copied())
-                .and_then(|s| arm.chain().link_points(&s.q).ok())
-                .and_then(|p| p.get(2).copied())
-                .unwrap_or(mid);
-            let c = elbow
-                + DVec3::new(
-                    uniform(rng, -0.03, 0.03),
-                    uniform(rng, -0.03, 0.03),
-                    uniform(rng, -0.03, 0.03),
-                );
-            format!(
-                "[[obstacles]]\nshape = \"sphere\"\ncenter = [{:.4}, {:.4}, {:.4}]\nradius = {:.4}\n",
-                100.0 * c.x,
-                100.0 * c.y,
-                100.0 * c.z,
-                100.0 * uniform(rng, 0.02, 0.04)
-            )
-        }
-    }
-}
-
-/// A scene of `kind` from `seed`, and how many draws were rejected for it.
-fn scene(seed: u64, link_radius_cm: f64) -> Option<(String, usize)> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let kind = (seed % 3) as usize;
-    for draw in 0..MAX_DRAWS {
-        let side = if rng.next_u64() % 2 == 0 { 1.0 } else { -1.0 };
-        let (start, goal) = (point(&mut rng, -side), point(&mut rng, side));
-        let text = toml(
-            start,
-            goal,
-            &obstacle(&mut rng, kind, start, goal),
-            link_radius_cm,
-            "improved-apf",
-        );
-        let Ok(s) = parse(&text) else {
-            continue;
-        };
-        if !run::geometry_problems(&s).is_empty() || !run::end_pose_problems(&s).is_empty() {
-            continue;
-        }
-        // The straight tool line must clear the obstacle: the scene blocks the links.
-        let fields = run::obstacle_fields(&s.obstacles).ok()?;
-        let refs: Vec<&dyn apf_plan::DistanceField> = fields.iter().map(|f| f.as_ref()).collect();
-        if apf_plan::min_clearance(&[s.task.start, s.task.goal], &refs, 1e-3) < 0.02 {
-            continue;
-        }
-        return Some((text, draw));
-    }
-    None
-}
-
-/// A study scene from its file text, on the elbow-up branch: the model has no ground yet,
-/// and for these floor-level targets the elbow-down branch puts the elbow below the floor.
-fn parse(text: &str) -> Result<Scenario, scenario::ScenarioError> {
-    let mut s = scenario::parse(text, "study.toml", "study")?;
-    s.task.branch = BranchChoice::ElbowUp;
-    Ok(s)
-}
+use arm_scenes::{KINDS, SAMPLE_RATE, parse, scene};
 
 /// Length of the executed tool path (m): FK at every verification sample.
 fn executed_length(o: &run::Outcome) -> f64 {
@@ -193,15 +60,15 @@ fn executed_length(o: &run::Outcome) -> f64 {
 }
 
 /// Iterations of one long-budget joint-space run.
-const LONG_ITERATIONS: usize = 20_000;
+const LONG_ITERATIONS: usize = 10_000;
 /// Step of the long-budget joint-space runs (rad).
 const LONG_STEP: f64 = 0.05;
 /// Halvings allowed per inconclusive edge piece in the long search.
 const LONG_DEPTH: u32 = 16;
 /// Seeds of the long search per scene.
-const LONG_SEEDS: u64 = 4;
+const LONG_SEEDS: u64 = 2;
 /// Wall-clock budget of one long run (s).
-const LONG_TIME_S: f64 = 5.0;
+const LONG_TIME_S: f64 = 3.0;
 /// Random shortcut attempts on each long-search path.
 const SHORTCUT_ROUNDS: usize = 300;
 /// Iterations of the golden-section minimisation along a piece (relative bracket 0.618^n).
@@ -491,6 +358,9 @@ fn long_search(s: &Scenario) -> Option<f64> {
     best
 }
 
+/// Scenes (the first seeds) on which RRT* is also run as the scenario's planner.
+const RRT_SCENES: u64 = 60;
+
 /// The planners `plan` is run with, as the scenario's `planner.method`.
 const METHODS: [PlannerMethod; 3] = [
     PlannerMethod::ImprovedApf,
@@ -560,6 +430,8 @@ fn main() {
     // Per method: verified on scenes with a motion, verified where none was found, routes
     // (tool point, tool space, joint space), times, length ratios to the best.
     let mut verified = [[0usize; 2]; 3];
+    // Per method: scenes run, of them with a motion found by the long search.
+    let mut ran = [[0usize; 2]; 3];
     let mut routes = [[0usize; 4]; 3];
     let mut times: [Vec<f64>; 3] = Default::default();
     let mut ratios: [Vec<f64>; 3] = Default::default();
@@ -572,10 +444,14 @@ fn main() {
         };
         rejected += draws;
         let s = parse(&text).expect("drawn scene parses");
-        let runs: Vec<Run> = METHODS[..methods]
-            .iter()
-            .map(|&m| plan_with(&text, m))
-            .collect();
+        // RRT* as the scenario's planner refines its whole budget (seconds a scene): it runs
+        // on the first RRT_SCENES scenes only.
+        let n = if seed < RRT_SCENES {
+            methods
+        } else {
+            methods.min(2)
+        };
+        let runs: Vec<Run> = METHODS[..n].iter().map(|&m| plan_with(&text, m)).collect();
         let long = if quick { None } else { long_search(&s) };
         kinds[kind][0] += 1;
         kinds[kind][1] += usize::from(long.is_some());
@@ -587,6 +463,8 @@ fn main() {
             .fold(f64::INFINITY, f64::min);
         let line = (s.task.goal - s.task.start).length();
         for (m, r) in runs.iter().enumerate() {
+            ran[m][0] += 1;
+            ran[m][1] += usize::from(long.is_some());
             times[m].push(r.time);
             if r.verified {
                 verified[m][usize::from(long.is_none())] += 1;
@@ -629,16 +507,17 @@ fn main() {
     println!("| all | {total} | {with_motion} |");
     println!();
     println!(
-        "| planner | verified where a motion exists | verified, none found | tool point | tool-space arm | joint space | median length / best | 90th pct | median length / straight | median time ms | 90th pct ms | max ms |"
+        "| planner | scenes run | verified where a motion exists | verified, none found | tool point | tool-space arm | joint space | median length / best | 90th pct | median length / straight | median time ms | 90th pct ms | max ms |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for m in 0..methods {
         println!(
-            "| {} | {} of {} ({:.1} %) | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} |",
+            "| {} | {} | {} of {} ({:.1} %) | {} | {} | {} | {} | {:.3} | {:.3} | {:.3} | {:.1} | {:.1} | {:.1} |",
             METHODS[m].name(),
+            ran[m][0],
             verified[m][0],
-            with_motion,
-            100.0 * verified[m][0] as f64 / with_motion.max(1) as f64,
+            ran[m][1],
+            100.0 * verified[m][0] as f64 / ran[m][1].max(1) as f64,
             verified[m][1],
             routes[m][0],
             routes[m][1],

@@ -579,6 +579,9 @@ fn split_where<T: Clone>(items: &[T], split: &[bool], mid: impl Fn(&T, &T) -> T)
 type Refine<'r> = dyn Fn(&[DVec3], &[Vec<f64>], &[bool]) -> Result<(Vec<DVec3>, Vec<Vec<f64>>), PipelineError>
     + 'r;
 
+/// A timed path: its tool points, joints, timing and trajectory.
+type Timed = (Vec<DVec3>, Vec<Vec<f64>>, PathTiming, Trajectory);
+
 /// Times the joints and builds the trajectory; with `strict` and via-point motion, refines the
 /// pieces whose sampled executed tool path strays beyond `tolerance` (m) and times again, at
 /// most [`MAX_INSERTION_ROUNDS`] times.
@@ -592,7 +595,7 @@ fn time_path_within(
     tolerance: f64,
     strict: bool,
     refine: &Refine<'_>,
-) -> Result<(Vec<DVec3>, Vec<Vec<f64>>, PathTiming, Trajectory), PipelineError> {
+) -> Result<Timed, PipelineError> {
     let rate = scenario.output.sample_rate;
     let mut rounds = 0;
     loop {
@@ -1067,8 +1070,12 @@ fn branch_name(b: Branch) -> String {
 ///    goal (an APF stuck where the arm meets a pole) or its motion does not verify; each
 ///    path is executed with Cartesian
 ///    waypoints inserted wherever the executed motion would stray more than
-///    `planner.path_tolerance` (default [`crate::scenario::DEFAULT_PATH_TOLERANCE`]). A
-///    custom chain relies on verification alone (no whole-arm replanning).
+///    `planner.path_tolerance` (default [`crate::scenario::DEFAULT_PATH_TOLERANCE`]).
+/// 4. Where that gives no verified motion either (or for any chain whose tool-only motion
+///    collided or whose path had no IK solution), RRT-Connect plans in joint space with the
+///    whole arm ([`crate::joint_plan`]) between the allowed end configurations (auto: any
+///    branch; the tool may tilt on the way); the joint path is densified in joint space to the
+///    path tolerance, timed and verified. [`Outcome::planner_used`] says which route won.
 ///
 /// Every attempt inserts waypoints where the joint-space line between waypoints strays
 /// beyond the tolerance (what rest-to-rest motion follows; the paper's scenarios stay within
