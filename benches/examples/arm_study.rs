@@ -18,13 +18,13 @@
 //!
 //! A scene whose start or goal pose already collides (`run::end_pose_problems`) or whose
 //! straight tool line touches the obstacle is drawn again (counted). `plan` runs once per
-//! scenario planner (improved APF, classic APF, and RRT* on the first 60 scenes; spatial,
+//! scenario planner (improved APF, classic APF, and RRT* on the first 30 scenes; spatial,
 //! 2 cm step; timing exact;
 //! 100 Hz verification), and reports which route produced the plan (`run::PlannerUsed`).
 //!
 //! Whether a clear motion exists is decided by this file's own long-budget search in joint
-//! space ([`StudySpace`]): `apf_plan::RrtConnect` (10 000 iterations or 3 s, 0.05 rad step,
-//! two seeds) between the elbow-up end configurations, over a clearance written here (closed-form
+//! space ([`StudySpace`]): `apf_plan::RrtConnect` (6 000 iterations, 0.05 rad step, two
+//! seeds; 60 s wall-clock cap) between the elbow-up end configurations, over a clearance written here (closed-form
 //! distances of the shapes, convex minimisation along every arm piece, segment distances for
 //! self-collision; no `ArmModel`, no tool-space field), every edge certified, each path then
 //! shortened by random certified shortcuts. Its shortest executed tool path (FK along the
@@ -60,7 +60,7 @@ fn executed_length(o: &run::Outcome) -> f64 {
 }
 
 /// Iterations of one long-budget joint-space run.
-const LONG_ITERATIONS: usize = 10_000;
+const LONG_ITERATIONS: usize = 6_000;
 /// Step of the long-budget joint-space runs (rad).
 const LONG_STEP: f64 = 0.05;
 /// Halvings allowed per inconclusive edge piece in the long search.
@@ -68,7 +68,7 @@ const LONG_DEPTH: u32 = 16;
 /// Seeds of the long search per scene.
 const LONG_SEEDS: u64 = 2;
 /// Wall-clock budget of one long run (s).
-const LONG_TIME_S: f64 = 3.0;
+const LONG_TIME_S: f64 = 60.0;
 /// Random shortcut attempts on each long-search path.
 const SHORTCUT_ROUNDS: usize = 300;
 /// Iterations of the golden-section minimisation along a piece (relative bracket 0.618^n).
@@ -359,7 +359,26 @@ fn long_search(s: &Scenario) -> Option<f64> {
 }
 
 /// Scenes (the first seeds) on which RRT* is also run as the scenario's planner.
-const RRT_SCENES: u64 = 60;
+const RRT_SCENES: u64 = 30;
+
+/// A scene's text, its rejected draws, the planners' runs and the long search's best length.
+type SceneResult = (String, usize, Vec<Run>, Option<f64>);
+
+/// Draws scene `seed`, plans it with the first `methods` planners (RRT* on the first
+/// [`RRT_SCENES`] only) and runs the long search (unless `quick`).
+fn study_scene(seed: u64, link_radius_cm: f64, methods: usize, quick: bool) -> Option<SceneResult> {
+    let (text, draws) = scene(seed, link_radius_cm)?;
+    let s = parse(&text).expect("drawn scene parses");
+    // RRT* as the scenario's planner refines its whole budget (seconds a scene).
+    let n = if seed < RRT_SCENES {
+        methods
+    } else {
+        methods.min(2)
+    };
+    let runs: Vec<Run> = METHODS[..n].iter().map(|&m| plan_with(&text, m)).collect();
+    let long = if quick { None } else { long_search(&s) };
+    Some((text, draws, runs, long))
+}
 
 /// The planners `plan` is run with, as the scenario's `planner.method`.
 const METHODS: [PlannerMethod; 3] = [
@@ -436,23 +455,37 @@ fn main() {
     let mut times: [Vec<f64>; 3] = Default::default();
     let mut ratios: [Vec<f64>; 3] = Default::default();
     let mut straight: [Vec<f64>; 3] = Default::default();
-    for seed in 0..scenes {
+    // The scenes run on STUDY_THREADS threads (default 4; results kept in seed order).
+    let threads: u64 = std::env::var("STUDY_THREADS")
+        .ok()
+        .and_then(|t| t.parse().ok())
+        .unwrap_or(4)
+        .max(1);
+    let mut results: Vec<(u64, Option<SceneResult>)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                scope.spawn(move || {
+                    (0..scenes)
+                        .filter(|seed| seed % threads == t)
+                        .map(|seed| (seed, study_scene(seed, link_radius_cm, methods, quick)))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("study thread"))
+            .collect()
+    });
+    results.sort_by_key(|r| r.0);
+    for (seed, result) in results {
         let kind = (seed % 3) as usize;
-        let Some((text, draws)) = scene(seed, link_radius_cm) else {
+        let Some((text, draws, runs, long)) = result else {
             given_up += 1;
             continue;
         };
         rejected += draws;
         let s = parse(&text).expect("drawn scene parses");
-        // RRT* as the scenario's planner refines its whole budget (seconds a scene): it runs
-        // on the first RRT_SCENES scenes only.
-        let n = if seed < RRT_SCENES {
-            methods
-        } else {
-            methods.min(2)
-        };
-        let runs: Vec<Run> = METHODS[..n].iter().map(|&m| plan_with(&text, m)).collect();
-        let long = if quick { None } else { long_search(&s) };
         kinds[kind][0] += 1;
         kinds[kind][1] += usize::from(long.is_some());
         let best = runs

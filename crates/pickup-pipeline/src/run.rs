@@ -1071,8 +1071,9 @@ fn branch_name(b: Branch) -> String {
 ///    path is executed with Cartesian
 ///    waypoints inserted wherever the executed motion would stray more than
 ///    `planner.path_tolerance` (default [`crate::scenario::DEFAULT_PATH_TOLERANCE`]).
-/// 4. Where that gives no verified motion either (or for any chain whose tool-only motion
-///    collided or whose path had no IK solution), RRT-Connect plans in joint space with the
+/// 4. Where that gives no verified motion either (the paper's arm: after the tool-space route
+///    ran; a custom chain: whenever its tool-only motion collided or its path had no IK
+///    solution), RRT-Connect plans in joint space with the
 ///    whole arm ([`crate::joint_plan`]) between the allowed end configurations (auto: any
 ///    branch; the tool may tilt on the way); the joint path is densified in joint space to the
 ///    path tolerance, timed and verified. [`Outcome::planner_used`] says which route won.
@@ -1172,6 +1173,7 @@ pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
             }
         }
     }
+    let mut tool_space_ran = false;
     if let Some(arm) = robot.pitch_yaw().filter(|_| collided) {
         let mut methods = vec![scenario.planner.method];
         if scenario.planner.method != PlannerMethod::RrtStar {
@@ -1184,6 +1186,7 @@ pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
                 let Ok(Some(run)) = plan_whole_arm(scenario, arm, &model, *branch, method) else {
                     break;
                 };
+                tool_space_ran = true;
                 if !run.plan.status.is_reached() {
                     continue;
                 }
@@ -1210,8 +1213,16 @@ pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
         }
     }
     // Joint space: any chain, the tool free to tilt and the branch to change between the ends.
+    // The paper's arm takes it after the tool-space route ran (not where an end is too near
+    // the stretch or the base axis for that route's region, nor after an IK failure along the
+    // tool path: those keep the tool-only result); a custom chain, whenever its tool-only
+    // motion collided or its path had no IK solution.
     let ik_failed = matches!(first, Some(Err(PipelineError::Unreachable { .. })));
-    if collided || ik_failed {
+    let joint_route = match robot.pitch_yaw() {
+        Some(_) => collided && tool_space_ran,
+        None => collided || ik_failed,
+    };
+    if joint_route {
         if let Ok(Some(a)) = plan_joint_route(scenario, &robot, spec, &model, tolerance) {
             if a.verified() {
                 return Ok(finish(a, PlannerUsed::JointSpace));
