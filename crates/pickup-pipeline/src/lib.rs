@@ -5,6 +5,7 @@ pub mod clearance_oracle;
 pub mod display;
 pub mod html;
 pub mod html_report;
+pub mod joint_plan;
 pub mod markdown;
 pub mod output;
 pub mod plot;
