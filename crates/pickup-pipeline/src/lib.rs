@@ -13,6 +13,7 @@ pub mod run;
 pub mod scenario;
 pub mod summary;
 pub mod timing;
+pub mod tour;
 pub mod verify;
 
 pub use scenario::Diagnostic;

@@ -17,6 +17,7 @@ use pickup_pipeline::scenario::{
     self, AngleUnit, LengthUnit, PlannerMethod, RobotSpec, Scenario, TimingMethod, Units,
 };
 use pickup_pipeline::summary;
+use pickup_pipeline::tour::{self, Order, TourError, TourOptions};
 use pickup_pipeline::verify::VerifyError;
 use serde_json::json;
 
@@ -67,6 +68,29 @@ enum Command {
         /// Override `timing.seed` (and `planner.seed`).
         #[arg(long)]
         seed: Option<u64>,
+    },
+    /// Plan the whole pick tour of a field: every ball within reach, in the order of trips
+    /// that minimises the total time, every leg a smooth, verified whole-arm motion.
+    Tour {
+        /// Scenario file (TOML) with `task.basket` and [[balls]].
+        file: PathBuf,
+        /// Write report.json, trajectory.csv, tour.svg and report.html into this directory.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print report.json to stdout instead of the summary.
+        #[arg(long)]
+        json: bool,
+        /// The order: `optimal` (exact up to 16 balls, seeded local search beyond) or
+        /// `nearest` (nearest neighbour).
+        #[arg(long, value_enum, default_value_t = OrderArg::Optimal)]
+        order: OrderArg,
+        /// Threads planning legs (default: one per core); the result is the same for any.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Every ball must be picked: a skipped ball (out of reach, in collision) fails
+        /// (exit code 1).
+        #[arg(long)]
+        all: bool,
     },
     /// Check a scenario file and report every problem with its key and line.
     Validate {
@@ -135,6 +159,12 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum OrderArg {
+    Optimal,
+    Nearest,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -253,6 +283,14 @@ fn main() -> ExitCode {
             timing,
             seed,
         } => plan(&file, out.as_deref(), json, timing.as_deref(), seed),
+        Command::Tour {
+            file,
+            out,
+            json,
+            order,
+            threads,
+            all,
+        } => tour(&file, out.as_deref(), json, order, threads, all),
         Command::Validate { file } => validate(&file),
         Command::Fk {
             robot,
@@ -302,6 +340,13 @@ fn plan(
     seed: Option<u64>,
 ) -> Result<(), Failure> {
     let mut scenario = load(file)?;
+    if scenario.tour.is_some() && !scenario.gives("task.start") {
+        return Err(Failure::input(format!(
+            "{}: a tour scenario (task.basket and [[balls]], no task.start/goal): use              `pickup tour {}`",
+            file.display(),
+            file.display()
+        )));
+    }
     if let Some(m) = timing.and_then(TimingMethod::parse) {
         scenario.timing.method = m;
     }
@@ -334,6 +379,67 @@ fn plan(
                 .join("\n  ")
         )))
     }
+}
+
+fn tour(
+    file: &Path,
+    out: Option<&Path>,
+    json: bool,
+    order: OrderArg,
+    threads: Option<usize>,
+    all: bool,
+) -> Result<(), Failure> {
+    let scenario = load(file)?;
+    let options = TourOptions {
+        order: match order {
+            OrderArg::Optimal => Order::Optimal,
+            OrderArg::Nearest => Order::Nearest,
+        },
+        threads: threads.unwrap_or(0),
+        ..TourOptions::default()
+    };
+    let outcome = tour::plan_tour(&scenario, options).map_err(|e| match e {
+        TourError::Pipeline(p) => Failure {
+            code: pipeline_exit_code(&p),
+            message: p.to_string(),
+        },
+        TourError::NoTour { .. } | TourError::Pool { .. } => Failure::input(e.to_string()),
+        other => Failure::failed(other.to_string()),
+    })?;
+    if json {
+        let text = serde_json::to_string_pretty(&tour::report::json(&outcome))
+            .map_err(|e| Failure::failed(e.to_string()))?;
+        emit(&(text + "\n"))?;
+    } else {
+        emit(&tour::report::text(&outcome))?;
+    }
+    if let Some(dir) = out {
+        note_written(&tour::report::write_all(&outcome, dir)?);
+    }
+    if !outcome.verified() {
+        return Err(Failure::failed(format!(
+            "the joined tour trajectory fails verification:\n  {}",
+            outcome
+                .joined
+                .outcome
+                .verification
+                .violations(outcome.scenario.units)
+                .join("\n  ")
+        )));
+    }
+    if all && !outcome.skipped.is_empty() {
+        return Err(Failure::failed(format!(
+            "--all: {} ball(s) skipped: {}",
+            outcome.skipped.len(),
+            outcome
+                .skipped
+                .iter()
+                .map(|b| format!("ball {}: {}", b.ball, b.reason))
+                .collect::<Vec<_>>()
+                .join("; ")
+        )));
+    }
+    Ok(())
 }
 
 fn note_written(written: &[PathBuf]) {

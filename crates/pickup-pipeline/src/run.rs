@@ -149,7 +149,9 @@ pub fn geometry_problems(scenario: &Scenario) -> Vec<Diagnostic> {
     };
     let margin = scenario.planner.clearance;
     let robot = scenario.robot.as_ref().map(Robot::from_spec);
-    if (scenario.task.goal - scenario.task.start).length() < PATH_POINT_MERGE {
+    let ends = task_ends(scenario);
+    if !tour_only(scenario) && (scenario.task.goal - scenario.task.start).length() < PATH_POINT_MERGE
+    {
         out.push(scenario.diagnostic(
             "task.goal",
             format!(
@@ -158,10 +160,7 @@ pub fn geometry_problems(scenario: &Scenario) -> Vec<Diagnostic> {
             ),
         ));
     }
-    for (key, p) in [
-        ("task.start", scenario.task.start),
-        ("task.goal", scenario.task.goal),
-    ] {
+    for &(key, p) in &ends {
         let f = crate::display::Format::new(scenario.units);
         for (i, field) in fields.iter().enumerate() {
             // The ground is the arm model's rule (the tip may touch it at the ends).
@@ -199,6 +198,27 @@ pub fn geometry_problems(scenario: &Scenario) -> Vec<Diagnostic> {
         out = end_pose_problems(scenario);
     }
     out
+}
+
+/// Whether the scenario is a tour without `task.start` and `task.goal` (then its task's
+/// start and goal are the tour's home and basket).
+fn tour_only(scenario: &Scenario) -> bool {
+    scenario.tour.is_some() && !scenario.gives("task.start")
+}
+
+/// The ends `validate` and `plan` check, with their keys: the start and the goal, or a
+/// tour's home and basket (once when they coincide).
+fn task_ends(scenario: &Scenario) -> Vec<(&'static str, DVec3)> {
+    let (start, goal) = (scenario.task.start, scenario.task.goal);
+    if !tour_only(scenario) {
+        return vec![("task.start", start), ("task.goal", goal)];
+    }
+    let home = if scenario.gives("task.home") && (start - goal).length() >= PATH_POINT_MERGE {
+        Some(("task.home", start))
+    } else {
+        None
+    };
+    home.into_iter().chain([("task.basket", goal)]).collect()
 }
 
 fn fmt_point(scenario: &Scenario, p: DVec3) -> String {
@@ -624,7 +644,7 @@ fn plan_whole_arm(
 
 /// The arm model of a scenario: its obstacles (`fields`, keyed by their place in the
 /// file), the ground, the link radius and the required clearance.
-fn arm_model<'a>(
+pub(crate) fn arm_model<'a>(
     scenario: &Scenario,
     robot: &'a Robot,
     fields: &'a [&'a dyn DistanceField],
@@ -688,10 +708,7 @@ fn end_pose_problems_with(
     let lu = scenario.units.length.symbol();
     let clearance = scenario.planner.clearance;
     let mut out = Vec::new();
-    for (key, p) in [
-        ("task.start", scenario.task.start),
-        ("task.goal", scenario.task.goal),
-    ] {
+    for (key, p) in task_ends(scenario) {
         let tool = scenario.task.tool;
         let configurations: Vec<(String, Vec<f64>)> = match robot.pitch_yaw() {
             Some(arm) => {
@@ -831,6 +848,79 @@ fn branch_name(b: Branch) -> String {
 /// trajectory that fails verification is returned (with [`Outcome::verified`] false), not an
 /// error: the first attempt's.
 pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
+    plan_leg(scenario, Verticals::default())
+}
+
+/// The vertical parts of a leg of a pick tour (m): the tool lifts off the start straight up
+/// over `lift` and comes down onto the goal straight down from `descent` above it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Verticals {
+    /// Height of the vertical lift-off from the start (m).
+    pub lift: f64,
+    /// Height of the vertical descent onto the goal (m).
+    pub descent: f64,
+}
+
+impl Verticals {
+    fn none(self) -> bool {
+        self.lift <= 0.0 && self.descent <= 0.0
+    }
+
+    /// The scenario with its start and goal raised: what the planners plan between.
+    fn raise(self, scenario: &Scenario) -> Scenario {
+        let mut raised = scenario.clone();
+        raised.task.start.z += self.lift.max(0.0);
+        raised.task.goal.z += self.descent.max(0.0);
+        raised
+    }
+
+    /// The planner's run with the vertical parts added: the start before its path, the
+    /// goal after it.
+    fn wrap(self, scenario: &Scenario, mut run: PlannerRun) -> PlannerRun {
+        if self.none() {
+            return run;
+        }
+        if self.lift > 0.0 {
+            run.plan.path.insert(0, scenario.task.start);
+        }
+        if self.descent > 0.0 {
+            run.plan.path.push(scenario.task.goal);
+        }
+        run.plan.stats.length = apf_plan::path_length(&run.plan.path);
+        run
+    }
+
+    /// The straight segment between the raised ends as a planner's run, when its sampled
+    /// tool clearance keeps `planner.clearance` ([`PATH_CHECK_RESOLUTION`]).
+    fn straight(raised: &Scenario, refs: &[&dyn DistanceField]) -> Option<PlannerRun> {
+        let path = vec![raised.task.start, raised.task.goal];
+        let min_clearance = apf_plan::min_clearance(&path, refs, PATH_CHECK_RESOLUTION);
+        (min_clearance > raised.planner.clearance).then(|| PlannerRun {
+            method: raised.planner.method,
+            plan: Plan {
+                status: apf_plan::Status::Reached,
+                stats: apf_plan::Stats {
+                    length: apf_plan::path_length(&path),
+                    min_clearance,
+                    ..apf_plan::Stats::default()
+                },
+                path,
+            },
+            min_clearance,
+        })
+    }
+}
+
+/// [`plan`] for one leg of a pick tour from `task.start` to `task.goal`: the planners plan
+/// between the points `verticals` above the ends and the path goes straight up from the
+/// start and straight down onto the goal (every part timed and verified as one motion).
+/// Where the straight segment between the raised points keeps the tool clear, it is tried
+/// first (few waypoints, quick to time) and the planner runs only when its motion does not
+/// verify on any branch. With `Verticals::default()` this is [`plan`].
+///
+/// # Errors
+/// As [`plan`].
+pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, PipelineError> {
     let spec = scenario
         .robot
         .as_ref()
@@ -856,23 +946,6 @@ pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
             diagnostics: problems,
         }));
     }
-    let planner_run = run_planner_among(scenario, scenario.planner.method, &refs)?;
-    if !planner_run.plan.status.is_reached() {
-        let stop = planner_run
-            .plan
-            .path
-            .last()
-            .copied()
-            .unwrap_or(scenario.task.start);
-        return Err(PipelineError::NotReached {
-            method: scenario.planner.method,
-            status: planner_run.plan.status,
-            steps: planner_run.plan.stats.steps,
-            stop,
-            goal_distance: (scenario.task.goal - stop).length(),
-            run: Box::new(planner_run),
-        });
-    }
     let finish = |a: Attempt, whole_arm: bool| Outcome {
         scenario: scenario.clone(),
         robot: robot.clone(),
@@ -887,6 +960,42 @@ pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
     };
     let branches = branches(scenario, &robot);
     let tolerance = scenario.planner.path_tolerance_or_default();
+    let raised = if verticals.none() {
+        scenario.clone()
+    } else {
+        verticals.raise(scenario)
+    };
+    let straight = Verticals::straight(&raised, &refs).filter(|_| !verticals.none());
+    if let Some(run) = straight {
+        let run = verticals.wrap(scenario, run);
+        for &branch in &branches {
+            let strict = scenario.planner.path_tolerance.is_some();
+            let attempt = execute(scenario, &robot, spec, &model, run.clone(), branch, tolerance, strict);
+            if let Ok(a) = attempt {
+                if a.verified() {
+                    return Ok(finish(a, false));
+                }
+            }
+        }
+    }
+    let planner_run = run_planner_among(&raised, scenario.planner.method, &refs)?;
+    if !planner_run.plan.status.is_reached() {
+        let stop = planner_run
+            .plan
+            .path
+            .last()
+            .copied()
+            .unwrap_or(raised.task.start);
+        return Err(PipelineError::NotReached {
+            method: scenario.planner.method,
+            status: planner_run.plan.status,
+            steps: planner_run.plan.stats.steps,
+            stop,
+            goal_distance: (raised.task.goal - stop).length(),
+            run: Box::new(planner_run),
+        });
+    }
+    let planner_run = verticals.wrap(scenario, planner_run);
     let mut first: Option<Result<Attempt, PipelineError>> = None;
     // Whole-arm replanning helps only where the arm met something.
     let mut collided = false;
@@ -920,12 +1029,13 @@ pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
             for &method in &methods {
                 // A replan that cannot start (no region, or an end its fields reject) leaves
                 // the tool-only result standing: the input was valid for that.
-                let Ok(Some(run)) = plan_whole_arm(scenario, arm, &model, *branch, method) else {
+                let Ok(Some(run)) = plan_whole_arm(&raised, arm, &model, *branch, method) else {
                     break;
                 };
                 if !run.plan.status.is_reached() {
                     continue;
                 }
+                let run = verticals.wrap(scenario, run);
                 for tol in [tolerance, tolerance / ARM_RETRY_TOLERANCE_DIVISOR] {
                     let attempt = execute(
                         scenario,

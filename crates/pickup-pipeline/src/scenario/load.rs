@@ -28,7 +28,7 @@ use toml::de::{DeTable, DeValue};
 use super::model::{
     AngleUnit, BranchChoice, Diagnostic, LengthUnit, Motion, Obstacle, OutputSpec, PlannerMethod,
     PlannerSpec, RobotModel, RobotSpec, Scenario, ScenarioError, TaskSpec, TimingMethod,
-    TimingSpec, ToolSpec, Units,
+    TimingSpec, ToolSpec, TourSpec, Units,
 };
 
 /// Upper bounds that keep every run bounded (documented in `scenarios/README.md`).
@@ -59,6 +59,14 @@ pub mod bounds {
     pub const TIME_RANGE_S: f64 = 3600.0;
     /// Most oracle calls of one GA run, `population * (generations + 1)`.
     pub const GA_EVALUATIONS: u64 = 2_000_000;
+    /// Most `[[balls]]` of a tour.
+    pub const BALLS: usize = 1000;
+    /// Largest `task.capacity` (balls the tool holds).
+    pub const CAPACITY: u64 = 1000;
+    /// Largest `task.approach_height` (m).
+    pub const APPROACH_HEIGHT_M: f64 = 1.0;
+    /// Largest `task.dwell` (s).
+    pub const DWELL_S: f64 = 3600.0;
 }
 
 /// Seed of the GA and of RRT* when the file gives none (the schema's, not a leaf crate's).
@@ -642,7 +650,23 @@ fn scenario(root: &mut Reader<'_, '_>, fallback_name: &str) -> Scenario {
     drop(u);
     let robot = root.table("robot").map(|mut r| robot(&mut r));
     let given = root.require("task", "a [task] table with start and goal");
-    let task = task(&mut root.section("task"), given);
+    let balls_given = root.value("balls").is_some();
+    let mut t = root.section("task");
+    // A tour (a basket or balls) may omit the start and the goal.
+    let tour_given = balls_given || TOUR_KEYS.iter().any(|k| t.value(k).is_some());
+    let task = task(&mut t, given && !tour_given);
+    let tour = tour_keys(&mut t, tour_given);
+    drop(t);
+    let tour = tour.map(|spec| balls(root, spec));
+    let task = match &tour {
+        // A tour without start and goal: the tour's ends (the ground's touch points).
+        Some(t) if !tour_ends_given(root) => TaskSpec {
+            start: t.home,
+            goal: t.basket,
+            ..task
+        },
+        _ => task,
+    };
     let mut obstacles = Vec::new();
     for found in root.tables("obstacles") {
         let mut o = Reader::open(root.l, found);
@@ -681,8 +705,69 @@ fn scenario(root: &mut Reader<'_, '_>, fallback_name: &str) -> Scenario {
         planner,
         timing,
         output,
+        tour,
         locations,
     }
+}
+
+/// Whether `[task]` gives `start` (a tour may omit start and goal).
+fn tour_ends_given(root: &Reader<'_, '_>) -> bool {
+    root.l.locations.contains_key("task.start")
+}
+
+/// The tour keys of `[task]`.
+const TOUR_KEYS: [&str; 5] = ["basket", "capacity", "approach_height", "dwell", "home"];
+
+/// The tour keys of `[task]` (`basket`, `capacity`, `approach_height`, `dwell`, `home`,
+/// the basket by default) without the balls; `None` unless `given` (the file has balls or
+/// one of these keys), then `basket` is required.
+fn tour_keys(t: &mut Reader<'_, '_>, given: bool) -> Option<TourSpec> {
+    let mut spec = TourSpec {
+        balls: Vec::new(),
+        basket: DVec3::ZERO,
+        capacity: super::model::DEFAULT_CAPACITY,
+        approach_height: super::model::DEFAULT_APPROACH_HEIGHT,
+        dwell: super::model::DEFAULT_DWELL,
+        home: DVec3::ZERO,
+    };
+    if given {
+        t.require("basket", "[x, y] or [x, y, z]: a tour empties the tool there");
+    }
+    t.point("basket", &mut spec.basket);
+    t.int("capacity", 1, bounds::CAPACITY, &mut spec.capacity);
+    let height = Between(0.0, bounds::APPROACH_HEIGHT_M);
+    t.num("approach_height", (Length, height), &mut spec.approach_height);
+    t.num("dwell", (One, Between(0.0, bounds::DWELL_S)), &mut spec.dwell);
+    spec.home = spec.basket;
+    t.point("home", &mut spec.home);
+    given.then_some(spec)
+}
+
+/// `[[balls]]` (each `position`, required) into `spec`: at least one, at most
+/// [`bounds::BALLS`].
+fn balls(root: &mut Reader<'_, '_>, mut spec: TourSpec) -> TourSpec {
+    for found in root.tables("balls") {
+        let mut b = Reader::open(root.l, found);
+        b.what = "a ball";
+        let mut p = DVec3::ZERO;
+        b.require("position", "[x, y] or [x, y, z]");
+        b.point("position", &mut p);
+        spec.balls.push(p);
+    }
+    if spec.balls.is_empty() {
+        root.at(
+            "balls",
+            "a tour needs at least one [[balls]] entry with a `position`",
+        );
+    } else if spec.balls.len() > bounds::BALLS {
+        let message = format!(
+            "a tour holds at most {} balls, found {}",
+            bounds::BALLS,
+            spec.balls.len()
+        );
+        root.at("balls", message);
+    }
+    spec
 }
 
 fn robot(r: &mut Reader<'_, '_>) -> RobotSpec {

@@ -221,6 +221,30 @@ pub struct TaskSpec {
     pub branch: BranchChoice,
 }
 
+/// Approach height of a tour when the file gives none (m): 5 cm.
+pub const DEFAULT_APPROACH_HEIGHT: f64 = 0.05;
+/// Time spent gripping or releasing a ball when the file gives none (s).
+pub const DEFAULT_DWELL: f64 = 0.2;
+/// Balls the tool holds when the file gives no `task.capacity`.
+pub const DEFAULT_CAPACITY: usize = 1;
+
+/// A pick tour (SI): the balls (`[[balls]] position`) and the tour keys of `[task]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TourSpec {
+    /// Where the tool picks each ball (m), in file order.
+    pub balls: Vec<DVec3>,
+    /// Where the tool releases the balls it holds (m, `task.basket`).
+    pub basket: DVec3,
+    /// Balls the tool holds before it must empty itself into the basket (`task.capacity`).
+    pub capacity: usize,
+    /// Height of the vertical descent onto and lift-off from a ball or the basket (m).
+    pub approach_height: f64,
+    /// Time spent gripping or releasing a ball (s).
+    pub dwell: f64,
+    /// Where the tour starts and ends (m, `task.home`; the basket by default).
+    pub home: DVec3,
+}
+
 /// An obstacle (SI).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Obstacle {
@@ -444,6 +468,8 @@ pub struct Scenario {
     pub timing: TimingSpec,
     /// Output settings.
     pub output: OutputSpec,
+    /// The pick tour (`[[balls]]`, `task.basket`, ...); `None` for a start-goal scenario.
+    pub tour: Option<TourSpec>,
     /// Line and column of every key read, for problems found after loading.
     pub(super) locations: BTreeMap<String, (usize, usize)>,
 }
@@ -459,6 +485,12 @@ impl Scenario {
             column,
             message,
         }
+    }
+
+    /// Whether the file gives `key` (a dotted key path such as `task.start`).
+    #[must_use]
+    pub fn gives(&self, key: &str) -> bool {
+        self.locations.contains_key(key)
     }
 
     /// A length in metres expressed in the file's unit.

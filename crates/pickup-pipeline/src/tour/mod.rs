@@ -1,0 +1,664 @@
+//! `pickup tour`: the whole pick tour of a field (docs/TOUR.md).
+//!
+//! Every ball within reach is picked in an order of trips from the basket (at most
+//! `task.capacity` balls each) that minimises the total time, and every leg between two
+//! places is one whole-arm, smooth, verified motion ([`run::plan_leg`]): straight up over
+//! `task.approach_height` off a ball or the basket, across, straight down onto the next.
+//!
+//! Leg costs are evaluated lazily. Every pair of places has an admissible lower bound
+//! ([`bound::leg`]: the slowest joint's bang-bang time between the IK configurations, and the
+//! vertical parts' bounds); the order is solved on the costs known so far (the real time of
+//! every leg planned, the bound of every other), the legs of the chosen tour are planned for
+//! real (in parallel), and this repeats until the chosen tour uses planned legs only (at most
+//! [`MAX_ROUNDS`] rounds). With the exact solver the result is then optimal for the real leg
+//! times: its cost is at most every other tour's cost under bounds that never exceed the
+//! real times. Fields of at most [`PLAN_ALL_PAIRS_MAX`] balls plan every pair first.
+//!
+//! The legs of a tour share one IK branch (`task.branch`, the paper's elbow for `auto`), so
+//! that consecutive legs meet in the same configuration; the joined trajectory (legs and
+//! dwells) is verified as a whole ([`join::Joined`]).
+
+pub mod bound;
+pub mod join;
+pub mod report;
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use apf_plan::DistanceField;
+use dh_kin::{Branch, Elbow};
+use glam::DVec3;
+pub use pick_tour::{Node, Order, Tour};
+use pick_tour::{CostMatrix, TourProblem};
+use rayon::prelude::*;
+
+use crate::arm::ArmModel;
+use crate::robot::Robot;
+use crate::run::{self, Outcome, PipelineError, Verticals};
+use crate::scenario::{BranchChoice, Motion, Scenario, ScenarioError, TourSpec};
+use crate::verify::VerifyError;
+
+/// Most rounds of the lazy evaluation (solve, plan the chosen tour's new legs).
+pub const MAX_ROUNDS: usize = 64;
+
+/// Fields of at most this many balls plan every pair of places before ordering.
+pub const PLAN_ALL_PAIRS_MAX: usize = 6;
+
+/// Places closer than this (m) are one place: the leg between them has no motion.
+pub const SAME_PLACE: f64 = 1e-9;
+
+/// Why a tour could not be planned.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum TourError {
+    /// The scenario has no tour.
+    #[error(
+        "scenario `{scenario}` has no tour: add `task.basket` and [[balls]] (`pickup plan` \
+         plans a start-goal scenario)"
+    )]
+    NoTour {
+        /// Scenario name.
+        scenario: String,
+    },
+    /// No ball can be picked (each one is listed with its reason).
+    #[error("no ball can be picked: all {skipped} balls are out of reach or collide")]
+    NoBall {
+        /// Balls skipped.
+        skipped: usize,
+    },
+    /// The pipeline rejected the scenario (invalid input).
+    #[error("{0}")]
+    Pipeline(#[from] PipelineError),
+    /// The ordering failed.
+    #[error("ordering: {0}")]
+    Order(#[from] pick_tour::TourError),
+    /// The thread pool could not be built.
+    #[error("thread pool of {threads} threads: {message}")]
+    Pool {
+        /// Threads asked for.
+        threads: usize,
+        /// The pool's error.
+        message: String,
+    },
+    /// Two consecutive legs do not meet in the same configuration.
+    #[error(
+        "the legs do not meet at {node}: joint {} differs by {gap:.3e} (limit {limit:e}), \
+         position or velocity",
+        .joint + 1
+    )]
+    Disjoint {
+        /// The place where they meet.
+        node: Node,
+        /// The joint (0-based).
+        joint: usize,
+        /// The gap (rad or rad/s).
+        gap: f64,
+        /// [`join::JOIN_TOLERANCE`].
+        limit: f64,
+    },
+    /// The joined trajectory could not be built.
+    #[error("joined trajectory: {0}")]
+    Trajectory(#[from] quintic::QuinticError),
+    /// The joined trajectory could not be verified.
+    #[error("verification of the joined trajectory: {0}")]
+    Verify(#[from] VerifyError),
+}
+
+/// How `plan_tour` orders and runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TourOptions {
+    /// The order: the exact optimum / local search, or nearest neighbour.
+    pub order: Order,
+    /// Seed of the local search (more than `pick_tour::EXACT_MAX_BALLS` balls).
+    pub seed: u64,
+    /// Threads planning legs (0: one per core).
+    pub threads: usize,
+}
+
+impl Default for TourOptions {
+    fn default() -> Self {
+        Self {
+            order: Order::Optimal,
+            seed: 1,
+            threads: 0,
+        }
+    }
+}
+
+/// A ball left out of the tour, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Skipped {
+    /// Its index in the file (`balls[i]`).
+    pub ball: usize,
+    /// Its position (m).
+    pub position: DVec3,
+    /// Why: out of reach, a pick pose in collision, or no leg to or from it.
+    pub reason: String,
+}
+
+/// One leg of the tour.
+#[derive(Debug, Clone)]
+pub struct Leg {
+    /// Where it starts (file ball indices).
+    pub from: Node,
+    /// Where it ends.
+    pub to: Node,
+    /// Its planned, verified motion; `None` when both ends are one place (no motion).
+    pub outcome: Option<Arc<Outcome>>,
+}
+
+impl Leg {
+    /// Its duration (s).
+    #[must_use]
+    pub fn duration(&self) -> f64 {
+        self.outcome
+            .as_ref()
+            .map_or(0.0, |o| o.trajectory.total_duration())
+    }
+}
+
+/// Everything `pickup tour` produces.
+#[derive(Debug, Clone)]
+pub struct TourOutcome {
+    /// The scenario as the legs were planned (task start = home, goal = basket, the tour's
+    /// branch, smooth motion unless the file chose one).
+    pub scenario: Scenario,
+    /// The robot.
+    pub robot: Robot,
+    /// The order asked for.
+    pub order: Order,
+    /// The tour (file ball indices), its total from the real leg times and the dwells.
+    pub tour: Tour,
+    /// Its legs in order (the last one basket to home).
+    pub legs: Vec<Leg>,
+    /// Balls left out.
+    pub skipped: Vec<Skipped>,
+    /// The nearest-neighbour tour on the real leg times (the comparison); `None` when it
+    /// found no feasible tour.
+    pub nearest: Option<Tour>,
+    /// Rounds of the lazy evaluation.
+    pub rounds: usize,
+    /// Whether the last round's tour used planned legs only (then, with the exact solver,
+    /// the tour is optimal for the real leg times).
+    pub converged: bool,
+    /// Legs planned for real.
+    pub legs_planned: usize,
+    /// Legs the ordering could use (every pair of places).
+    pub pairs: usize,
+    /// The joined trajectory and its verification.
+    pub joined: join::Joined,
+}
+
+impl TourOutcome {
+    /// `true` when the joined trajectory passed every check.
+    #[must_use]
+    pub fn verified(&self) -> bool {
+        self.joined.outcome.verified()
+    }
+}
+
+/// The joint configurations of a place: at it and `approach_height` above it (rad).
+#[derive(Debug, Clone)]
+struct Place {
+    at: DVec3,
+    q: Vec<f64>,
+    q_up: Vec<f64>,
+}
+
+/// A planned leg, or why it failed.
+type Planned = Result<Arc<Outcome>, String>;
+
+/// The tour's scenario: task start = home, goal = basket (the ground's touch points), one
+/// branch, smooth motion unless the file chose one.
+fn tour_scenario(scenario: &Scenario, tour: &TourSpec) -> Scenario {
+    let mut s = scenario.clone();
+    s.task.start = tour.home;
+    s.task.goal = tour.basket;
+    if s.task.branch == BranchChoice::Auto {
+        s.task.branch = BranchChoice::ElbowUp;
+    }
+    if !scenario.gives("timing.motion") {
+        s.timing.motion = Motion::Smooth;
+    }
+    s
+}
+
+/// The tour's IK branch (`None` for a custom chain's numeric IK).
+fn tour_branch(s: &Scenario, robot: &Robot) -> Option<Branch> {
+    robot.pitch_yaw()?;
+    let up = Branch::PAPER;
+    Some(match s.task.branch {
+        BranchChoice::ElbowDown => Branch {
+            elbow: Elbow::Negative,
+            ..up
+        },
+        _ => up,
+    })
+}
+
+/// The configurations of a place, or why there are none: IK at the place and at the top of
+/// its vertical part, each pose clear of obstacles, ground and itself.
+fn place(
+    s: &Scenario,
+    robot: &Robot,
+    model: &ArmModel<'_>,
+    branch: Option<Branch>,
+    at: DVec3,
+    height: f64,
+) -> Result<Place, String> {
+    let f = crate::display::Format::new(s.units);
+    let up = at + DVec3::Z * height;
+    let mut qs = Vec::with_capacity(2);
+    for (what, p) in [("the pick pose", at), ("the top of the approach", up)] {
+        let q = robot
+            .path_ik_on(&[p], s.task.tool, branch)
+            .map_err(|e| {
+                let why = crate::display::kin_error(&f, &e.source);
+                format!("{what} {} is out of reach: {why}", f.point(p))
+            })?
+            .remove(0);
+        let check = model
+            .check(&q)
+            .map_err(|e| format!("{what} {}: {e}", f.point(p)))?;
+        if let Some((shortfall, r)) = check.worst(s.planner.clearance) {
+            if shortfall < 0.0 {
+                return Err(format!(
+                    "{what} {} collides: {} ({} short of the required clearance)",
+                    f.point(p),
+                    r.contact.describe(),
+                    f.length(-shortfall)
+                ));
+            }
+        }
+        qs.push(q);
+    }
+    let q_up = qs.pop().unwrap_or_default();
+    let q = qs.pop().unwrap_or_default();
+    Ok(Place { at, q, q_up })
+}
+
+/// Plans the leg between two places with the tour's scenario; a motion that does not
+/// verify is a failure (with its violations).
+fn plan_one(base: &Scenario, a: DVec3, b: DVec3, height: f64) -> Planned {
+    let mut s = base.clone();
+    s.task.start = a;
+    s.task.goal = b;
+    let v = Verticals {
+        lift: height,
+        descent: height,
+    };
+    match run::plan_leg(&s, v) {
+        Ok(o) if o.verified() => Ok(Arc::new(o)),
+        Ok(o) => Err(format!(
+            "its motion fails verification: {}",
+            o.verification.violations(s.units).join("; ")
+        )),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// The legs of a tour of local ball indices, as `(from, to)`.
+fn legs_of(trips: &[Vec<usize>]) -> Vec<(Node, Node)> {
+    let mut out = Vec::new();
+    for (k, trip) in trips.iter().enumerate() {
+        let mut at = if k == 0 { Node::Home } else { Node::Basket };
+        for &b in trip {
+            out.push((at, Node::Ball(b)));
+            at = Node::Ball(b);
+        }
+        out.push((at, Node::Basket));
+    }
+    if !trips.is_empty() {
+        out.push((Node::Basket, Node::Home));
+    }
+    out
+}
+
+/// The lazy evaluation's state: the places, the tour's scenario and every leg planned.
+struct Lazy<'a> {
+    base: &'a Scenario,
+    spec: &'a TourSpec,
+    limits: Vec<(f64, f64)>,
+    home: Place,
+    basket: Place,
+    /// Places of the balls (file indices), `None` for a skipped ball.
+    balls: Vec<Option<Place>>,
+    /// Every leg planned (file ball indices).
+    planned: BTreeMap<(Node, Node), Planned>,
+    rounds: usize,
+}
+
+/// What one lazy ordering ended with.
+enum Ordered {
+    /// A tour (local indices) and whether it uses planned legs only.
+    Tour(Tour, bool),
+    /// The ordering found no feasible tour: this ball (local index) has no possible leg in or
+    /// out, with the first failure's reason.
+    Stuck(usize, String),
+}
+
+impl Lazy<'_> {
+    fn place(&self, node: Node) -> &Place {
+        match node {
+            Node::Home => &self.home,
+            Node::Basket => &self.basket,
+            Node::Ball(i) => self.balls[i].as_ref().unwrap_or(&self.home),
+        }
+    }
+
+    fn same_place(&self, from: Node, to: Node) -> bool {
+        (self.place(from).at - self.place(to).at).length() < SAME_PLACE
+    }
+
+    /// The cost known of a leg (file indices): its real time, +inf when it failed, its
+    /// lower bound when not planned, 0 between one place.
+    fn cost(&self, from: Node, to: Node) -> f64 {
+        if self.same_place(from, to) {
+            return 0.0;
+        }
+        match self.planned.get(&(from, to)) {
+            Some(Ok(o)) => o.trajectory.total_duration(),
+            Some(Err(_)) => f64::INFINITY,
+            None => {
+                let (a, b) = (self.place(from), self.place(to));
+                bound::leg(&a.q, &a.q_up, &b.q_up, &b.q, &self.limits)
+            }
+        }
+    }
+
+    /// Every leg an ordering of `kept` can use (file indices).
+    fn pairs(kept: &[usize]) -> Vec<(Node, Node)> {
+        let mut out = vec![(Node::Basket, Node::Home)];
+        for &i in kept {
+            out.extend([
+                (Node::Home, Node::Ball(i)),
+                (Node::Basket, Node::Ball(i)),
+                (Node::Ball(i), Node::Basket),
+            ]);
+            out.extend(
+                kept.iter()
+                    .filter(|&&j| j != i)
+                    .map(|&j| (Node::Ball(i), Node::Ball(j))),
+            );
+        }
+        out
+    }
+
+    fn matrix(&self, kept: &[usize]) -> Result<CostMatrix, pick_tour::TourError> {
+        let mut c = CostMatrix::new(kept.len())?;
+        let file = |n: Node| match n {
+            Node::Ball(k) => Node::Ball(kept[k]),
+            other => other,
+        };
+        let local: Vec<Node> = [Node::Home, Node::Basket]
+            .into_iter()
+            .chain((0..kept.len()).map(Node::Ball))
+            .collect();
+        for &from in &local {
+            for &to in &local {
+                // Home is only ever reached from the basket, at the end.
+                let used = from != to && (to != Node::Home || from == Node::Basket);
+                if used {
+                    c.set(from, to, self.cost(file(from), file(to)))?;
+                }
+            }
+        }
+        Ok(c)
+    }
+
+    /// Plans the legs not planned yet, in parallel (collected in order: the same for any
+    /// thread count).
+    fn plan(&mut self, legs: &[(Node, Node)]) {
+        let todo: Vec<(Node, Node)> = legs
+            .iter()
+            .copied()
+            .filter(|&(a, b)| !self.same_place(a, b) && !self.planned.contains_key(&(a, b)))
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect();
+        let results: Vec<Planned> = todo
+            .par_iter()
+            .map(|&(a, b)| {
+                plan_one(
+                    self.base,
+                    self.place(a).at,
+                    self.place(b).at,
+                    self.spec.approach_height,
+                )
+            })
+            .collect();
+        self.planned.extend(todo.into_iter().zip(results));
+    }
+
+    /// Orders `kept` (file indices) lazily with `order`.
+    fn order(
+        &mut self,
+        kept: &[usize],
+        order: Order,
+        seed: u64,
+    ) -> Result<Ordered, pick_tour::TourError> {
+        let problem = TourProblem::new(kept.len())?
+            .with_capacity(self.spec.capacity)?
+            .with_dwell(self.spec.dwell)?;
+        let file = |(a, b): (Node, Node)| {
+            let f = |n: Node| match n {
+                Node::Ball(k) => Node::Ball(kept[k]),
+                other => other,
+            };
+            (f(a), f(b))
+        };
+        let mut last = None;
+        for _ in 0..MAX_ROUNDS {
+            let c = self.matrix(kept)?;
+            let tour = match pick_tour::solve(&problem, &c, order, seed) {
+                Ok(t) => t,
+                Err(e) => return Ok(self.stuck(kept).unwrap_or(Err(e))?),
+            };
+            let legs: Vec<(Node, Node)> = legs_of(&tour.trips).into_iter().map(file).collect();
+            if legs.iter().all(|&(a, b)| {
+                self.same_place(a, b) || self.planned.contains_key(&(a, b))
+            }) {
+                return Ok(Ordered::Tour(tour, true));
+            }
+            self.rounds += 1;
+            self.plan(&legs);
+            last = Some(tour);
+        }
+        // Not converged: the last tour, on its real times.
+        let Some(tour) = last else {
+            return Err(pick_tour::TourError::TooManyBalls {
+                balls: kept.len(),
+                limit: 0,
+            });
+        };
+        let c = self.matrix(kept)?;
+        match pick_tour::evaluate(&problem, &c, &tour.trips) {
+            Ok(total) => Ok(Ordered::Tour(
+                Tour {
+                    trips: tour.trips,
+                    total,
+                },
+                false,
+            )),
+            Err(e) => Ok(self.stuck(kept).unwrap_or(Err(e))?),
+        }
+    }
+
+    /// A ball of `kept` every leg into or out of which failed, with the first failure.
+    fn stuck(&self, kept: &[usize]) -> Option<Result<Ordered, pick_tour::TourError>> {
+        for (k, &i) in kept.iter().enumerate() {
+            let ins: Vec<Node> = [Node::Home, Node::Basket]
+                .into_iter()
+                .chain(kept.iter().filter(|&&j| j != i).map(|&j| Node::Ball(j)))
+                .collect();
+            let outs: Vec<Node> = std::iter::once(Node::Basket)
+                .chain(kept.iter().filter(|&&j| j != i).map(|&j| Node::Ball(j)))
+                .collect();
+            let failed = |legs: Vec<(Node, Node)>| {
+                let mut first = None;
+                for leg in legs {
+                    match self.planned.get(&leg) {
+                        Some(Err(e)) => {
+                            first.get_or_insert_with(|| {
+                                format!("no leg {} -> {} could be planned: {e}", leg.0, leg.1)
+                            });
+                        }
+                        _ => return None,
+                    }
+                }
+                first
+            };
+            let into = failed(ins.iter().map(|&n| (n, Node::Ball(i))).collect());
+            let out = failed(outs.iter().map(|&n| (Node::Ball(i), n)).collect());
+            if let Some(reason) = into.or(out) {
+                return Some(Ok(Ordered::Stuck(k, reason)));
+            }
+        }
+        None
+    }
+}
+
+/// Plans the whole tour of a validated tour scenario ([`run::load_checked`]).
+///
+/// # Errors
+/// [`TourError`]: no tour, no ball within reach, invalid input (the home or the basket out of
+/// reach or in collision), an ordering or join failure.
+pub fn plan_tour(scenario: &Scenario, options: TourOptions) -> Result<TourOutcome, TourError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.threads)
+        .build()
+        .map_err(|e| TourError::Pool {
+            threads: options.threads,
+            message: e.to_string(),
+        })?;
+    pool.install(|| plan_tour_here(scenario, options))
+}
+
+fn invalid(s: &Scenario, key: &str, message: String) -> TourError {
+    TourError::Pipeline(PipelineError::Invalid(ScenarioError {
+        origin: s.name.clone(),
+        diagnostics: vec![s.diagnostic(key, message)],
+    }))
+}
+
+fn plan_tour_here(scenario: &Scenario, options: TourOptions) -> Result<TourOutcome, TourError> {
+    let spec = scenario.tour.as_ref().ok_or_else(|| TourError::NoTour {
+        scenario: scenario.name.clone(),
+    })?;
+    let base = tour_scenario(scenario, spec);
+    let robot_spec = base.robot.as_ref().ok_or_else(|| PipelineError::NoRobot {
+        scenario: base.name.clone(),
+    })?;
+    let robot = Robot::from_spec(robot_spec).map_err(|e| invalid(&base, "robot", e.to_string()))?;
+    let fields = run::obstacle_fields(&base.obstacles).map_err(PipelineError::from)?;
+    let (keys, ground) = run::split_obstacles(&base.obstacles);
+    let refs: Vec<&dyn DistanceField> = keys.iter().map(|&i| fields[i].as_ref()).collect();
+    let model = run::arm_model(&base, &robot, &refs, keys, ground)?;
+    let branch = tour_branch(&base, &robot);
+    let h = spec.approach_height;
+    let home = place(&base, &robot, &model, branch, spec.home, h)
+        .map_err(|e| invalid(&base, "task.home", format!("home: {e}")))?;
+    let basket = place(&base, &robot, &model, branch, spec.basket, h)
+        .map_err(|e| invalid(&base, "task.basket", format!("the basket: {e}")))?;
+    let mut skipped = Vec::new();
+    let mut balls = Vec::with_capacity(spec.balls.len());
+    for (i, &p) in spec.balls.iter().enumerate() {
+        match place(&base, &robot, &model, branch, p, h) {
+            Ok(pl) => balls.push(Some(pl)),
+            Err(reason) => {
+                skipped.push(Skipped {
+                    ball: i,
+                    position: p,
+                    reason,
+                });
+                balls.push(None);
+            }
+        }
+    }
+    let limits = robot
+        .max_velocity
+        .iter()
+        .zip(&robot.max_acceleration)
+        .map(|(&v, &a)| (v, a))
+        .collect();
+    let mut lazy = Lazy {
+        base: &base,
+        spec,
+        limits,
+        home,
+        basket,
+        balls,
+        planned: BTreeMap::new(),
+        rounds: 0,
+    };
+    let mut kept: Vec<usize> = (0..spec.balls.len())
+        .filter(|&i| lazy.balls[i].is_some())
+        .collect();
+    if kept.len() <= PLAN_ALL_PAIRS_MAX {
+        lazy.plan(&Lazy::pairs(&kept));
+    }
+    // Each pass either orders the kept balls or skips one of them.
+    let (local, converged) = loop {
+        if kept.is_empty() {
+            return Err(TourError::NoBall {
+                skipped: skipped.len(),
+            });
+        }
+        match lazy.order(&kept, options.order, options.seed)? {
+            Ordered::Tour(t, converged) => break (t, converged),
+            Ordered::Stuck(k, reason) => {
+                let ball = kept.remove(k);
+                skipped.push(Skipped {
+                    ball,
+                    position: spec.balls[ball],
+                    reason,
+                });
+            }
+        }
+    };
+    skipped.sort_by_key(|s| s.ball);
+    let to_file = |t: Tour| Tour {
+        trips: t
+            .trips
+            .iter()
+            .map(|trip| trip.iter().map(|&k| kept[k]).collect())
+            .collect(),
+        total: t.total,
+    };
+    let tour = to_file(local);
+    let nearest = if options.order == Order::Nearest {
+        Some(tour.clone())
+    } else {
+        match lazy.order(&kept, Order::Nearest, options.seed)? {
+            Ordered::Tour(t, _) => Some(to_file(t)),
+            Ordered::Stuck(..) => None,
+        }
+    };
+    let legs: Vec<Leg> = legs_of(&tour.trips)
+        .into_iter()
+        .map(|(from, to)| Leg {
+            from,
+            to,
+            outcome: lazy
+                .planned
+                .get(&(from, to))
+                .and_then(|p| p.as_ref().ok())
+                .cloned(),
+        })
+        .collect();
+    let joined = join::join(&base, &robot, &model, &lazy.home.q, &legs, spec.dwell)?;
+    Ok(TourOutcome {
+        pairs: Lazy::pairs(&kept).len(),
+        legs_planned: lazy.planned.len(),
+        rounds: lazy.rounds,
+        scenario: base.clone(),
+        robot: robot.clone(),
+        order: options.order,
+        tour,
+        legs,
+        skipped,
+        nearest,
+        converged,
+        joined,
+    })
+}
