@@ -150,7 +150,8 @@ pub fn geometry_problems(scenario: &Scenario) -> Vec<Diagnostic> {
     let margin = scenario.planner.clearance;
     let robot = scenario.robot.as_ref().map(Robot::from_spec);
     let ends = task_ends(scenario);
-    if !tour_only(scenario) && (scenario.task.goal - scenario.task.start).length() < PATH_POINT_MERGE
+    if !tour_only(scenario)
+        && (scenario.task.goal - scenario.task.start).length() < PATH_POINT_MERGE
     {
         out.push(scenario.diagnostic(
             "task.goal",
@@ -874,28 +875,39 @@ impl Verticals {
         raised
     }
 
-    /// The planner's run with the vertical parts added: the start before its path, the
-    /// goal after it.
+    /// The planner's run with the vertical parts added before and after its path: the start
+    /// and waypoints straight up from it, waypoints straight down onto the goal and the goal,
+    /// at most [`VERTICAL_SPACING`] apart (they keep a smooth motion on the vertical line).
     fn wrap(self, scenario: &Scenario, mut run: PlannerRun) -> PlannerRun {
         if self.none() {
             return run;
         }
-        if self.lift > 0.0 {
-            run.plan.path.insert(0, scenario.task.start);
-        }
-        if self.descent > 0.0 {
-            run.plan.path.push(scenario.task.goal);
-        }
-        run.plan.stats.length = apf_plan::path_length(&run.plan.path);
+        let column = |end: DVec3, height: f64| -> Vec<DVec3> {
+            if height <= 0.0 {
+                return Vec::new();
+            }
+            // Bounded: height <= 1 m by the loader, so at most 80 points.
+            let n = (height / VERTICAL_SPACING)
+                .ceil()
+                .clamp(1.0, MAX_VERTICAL_POINTS) as usize;
+            (0..n)
+                .map(|k| end + DVec3::Z * (height * k as f64 / n as f64))
+                .collect()
+        };
+        let mut path = column(scenario.task.start, self.lift);
+        path.append(&mut run.plan.path);
+        path.extend(column(scenario.task.goal, self.descent).into_iter().rev());
+        run.plan.stats.length = apf_plan::path_length(&path);
+        run.plan.path = path;
         run
     }
 
-    /// The straight segment between the raised ends as a planner's run, when its sampled
-    /// tool clearance keeps `planner.clearance` ([`PATH_CHECK_RESOLUTION`]).
-    fn straight(raised: &Scenario, refs: &[&dyn DistanceField]) -> Option<PlannerRun> {
+    /// The joint-space motion between the raised ends, as a planner's run of two points
+    /// (its clearance is the straight segment's, as for any run's path).
+    fn joint_space(raised: &Scenario, refs: &[&dyn DistanceField]) -> PlannerRun {
         let path = vec![raised.task.start, raised.task.goal];
         let min_clearance = apf_plan::min_clearance(&path, refs, PATH_CHECK_RESOLUTION);
-        (min_clearance > raised.planner.clearance).then(|| PlannerRun {
+        PlannerRun {
             method: raised.planner.method,
             plan: Plan {
                 status: apf_plan::Status::Reached,
@@ -907,16 +919,23 @@ impl Verticals {
                 path,
             },
             min_clearance,
-        })
+        }
     }
 }
 
-/// [`plan`] for one leg of a pick tour from `task.start` to `task.goal`: the planners plan
-/// between the points `verticals` above the ends and the path goes straight up from the
-/// start and straight down onto the goal (every part timed and verified as one motion).
-/// Where the straight segment between the raised points keeps the tool clear, it is tried
-/// first (few waypoints, quick to time) and the planner runs only when its motion does not
-/// verify on any branch. With `Verticals::default()` this is [`plan`].
+/// Largest spacing of the waypoints along a leg's vertical parts (m).
+pub const VERTICAL_SPACING: f64 = 0.05;
+
+/// Most waypoints of one vertical part.
+const MAX_VERTICAL_POINTS: f64 = 80.0;
+
+/// [`plan`] for one leg of a pick tour from `task.start` to `task.goal`: the path goes
+/// straight up from the start over `verticals.lift`, across, and straight down onto the goal
+/// from `verticals.descent` (every part timed and verified as one motion). Across, the
+/// joint-space motion between the raised points is tried first (no waypoint between them,
+/// quick to time, close to the joints' fastest motion); only when it does not verify on any
+/// branch do the planners plan a tool path between the raised points, executed within
+/// `planner.path_tolerance` as `plan` does. With `Verticals::default()` this is [`plan`].
 ///
 /// # Errors
 /// As [`plan`].
@@ -965,12 +984,21 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
     } else {
         verticals.raise(scenario)
     };
-    let straight = Verticals::straight(&raised, &refs).filter(|_| !verticals.none());
-    if let Some(run) = straight {
-        let run = verticals.wrap(scenario, run);
+    if !verticals.none() {
+        let run = verticals.wrap(scenario, Verticals::joint_space(&raised, &refs));
         for &branch in &branches {
-            let strict = scenario.planner.path_tolerance.is_some();
-            let attempt = execute(scenario, &robot, spec, &model, run.clone(), branch, tolerance, strict);
+            // No waypoint insertion: across, the motion is free to leave the Cartesian line.
+            let free = f64::INFINITY;
+            let attempt = execute(
+                scenario,
+                &robot,
+                spec,
+                &model,
+                run.clone(),
+                branch,
+                free,
+                false,
+            );
             if let Ok(a) = attempt {
                 if a.verified() {
                     return Ok(finish(a, false));

@@ -731,13 +731,24 @@ fn tour_keys(t: &mut Reader<'_, '_>, given: bool) -> Option<TourSpec> {
         home: DVec3::ZERO,
     };
     if given {
-        t.require("basket", "[x, y] or [x, y, z]: a tour empties the tool there");
+        t.require(
+            "basket",
+            "[x, y] or [x, y, z]: a tour empties the tool there",
+        );
     }
     t.point("basket", &mut spec.basket);
     t.int("capacity", 1, bounds::CAPACITY, &mut spec.capacity);
     let height = Between(0.0, bounds::APPROACH_HEIGHT_M);
-    t.num("approach_height", (Length, height), &mut spec.approach_height);
-    t.num("dwell", (One, Between(0.0, bounds::DWELL_S)), &mut spec.dwell);
+    t.num(
+        "approach_height",
+        (Length, height),
+        &mut spec.approach_height,
+    );
+    t.num(
+        "dwell",
+        (One, Between(0.0, bounds::DWELL_S)),
+        &mut spec.dwell,
+    );
     spec.home = spec.basket;
     t.point("home", &mut spec.home);
     given.then_some(spec)

@@ -455,3 +455,118 @@ fn choice_names_are_static_and_parse_back() {
     assert_eq!(BranchChoice::parse("elbow-up"), Some(BranchChoice::ElbowUp));
     assert_eq!(TimingMethod::parse("fastest"), None);
 }
+
+/// A tour without start and goal: the keys of `[task]` and `[[balls]]` (cm).
+const TOUR: &str = "[units]\nlength = \"cm\"\n[task]\nbasket = [15, -40, 14]\n\
+    [[balls]]\nposition = [35, 20, 3.3]\n[[balls]]\nposition = [45, 30]\n";
+
+#[test]
+fn tour_keys_convert_to_si_with_their_defaults() {
+    let s = parse(TOUR, "t", "t").expect("valid");
+    let t = s.tour.as_ref().expect("tour");
+    assert_eq!(t.balls.len(), 2);
+    assert!((t.balls[0] - DVec3::new(0.35, 0.2, 0.033)).length() < 1e-12);
+    assert!(t.balls[1].z.abs() < 1e-15, "two coordinates mean z = 0");
+    assert!((t.basket - DVec3::new(0.15, -0.4, 0.14)).length() < 1e-12);
+    assert_eq!(t.capacity, DEFAULT_CAPACITY);
+    assert!((t.approach_height - DEFAULT_APPROACH_HEIGHT).abs() < 1e-15);
+    assert!((t.dwell - DEFAULT_DWELL).abs() < 1e-15);
+    assert_eq!(t.home, t.basket, "home defaults to the basket");
+    // No start and goal: the task's ends are home and the basket.
+    assert_eq!((s.task.start, s.task.goal), (t.home, t.basket));
+    assert!(!s.gives("task.start"));
+    let s = parse(
+        &TOUR.replace(
+            "basket = [15, -40, 14]\n",
+            "basket = [15, -40, 14]\ncapacity = 3\napproach_height = 8\ndwell = 0.5\nhome = [30, 0, 20]\n",
+        ),
+        "t",
+        "t",
+    )
+    .expect("valid");
+    let t = s.tour.expect("tour");
+    assert_eq!(t.capacity, 3);
+    assert!(
+        (t.approach_height - 0.08).abs() < 1e-12,
+        "given in the file's unit"
+    );
+    assert!((t.dwell - 0.5).abs() < 1e-15);
+    assert!((t.home - DVec3::new(0.3, 0.0, 0.2)).length() < 1e-12);
+}
+
+#[test]
+fn start_goal_scenarios_have_no_tour() {
+    let s = parse(GENERAL, "general-obstacle.toml", "x").expect("valid");
+    assert!(s.tour.is_none());
+    assert!(s.gives("task.start"));
+}
+
+/// The problems of `TOUR` with `line` added to `[task]`.
+fn tour_problem(line: &str) -> Vec<Diagnostic> {
+    problems(&TOUR.replace(
+        "[[balls]]\nposition = [35",
+        &format!("{line}\n[[balls]]\nposition = [35"),
+    ))
+}
+
+#[test]
+fn task_capacity_must_be_a_positive_integer() {
+    let p = tour_problem("capacity = 0");
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert_eq!(p[0].key, "task.capacity");
+    assert!(p[0].message.contains("[1, 1000]"), "{}", p[0].message);
+}
+
+#[test]
+fn task_approach_height_is_bounded_in_file_units() {
+    let p = tour_problem("approach_height = -1");
+    assert_eq!(p[0].key, "task.approach_height", "{p:?}");
+    let p = tour_problem("approach_height = 500");
+    assert_eq!(p[0].key, "task.approach_height", "{p:?}");
+    assert!(p[0].message.contains("100 cm"), "{}", p[0].message);
+}
+
+#[test]
+fn task_dwell_is_bounded() {
+    let p = tour_problem("dwell = 4000");
+    assert_eq!(p[0].key, "task.dwell", "{p:?}");
+    assert!(p[0].message.contains("3600"), "{}", p[0].message);
+}
+
+#[test]
+fn task_home_must_be_a_point() {
+    let p = tour_problem("home = \"basket\"");
+    assert_eq!(p[0].key, "task.home", "{p:?}");
+}
+
+#[test]
+fn balls_position_is_required() {
+    let p = problems(&TOUR.replace("position = [45, 30]", "pos = [45, 30]"));
+    let keys: Vec<&str> = p.iter().map(|d| d.key.as_str()).collect();
+    assert!(keys.contains(&"balls[1].position"), "{p:?}");
+    assert!(keys.contains(&"balls[1].pos"), "the unknown key too: {p:?}");
+}
+
+#[test]
+fn balls_need_a_task_basket() {
+    let p = problems(&TOUR.replace("basket = [15, -40, 14]\n", ""));
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert_eq!(p[0].key, "task.basket");
+    assert!(
+        p[0].message.contains("missing required key"),
+        "{}",
+        p[0].message
+    );
+}
+
+#[test]
+fn a_task_basket_needs_balls() {
+    let p = problems("[task]\nbasket = [15, -40, 14]\n");
+    assert_eq!(p.len(), 1, "{p:?}");
+    assert_eq!(p[0].key, "balls");
+    assert!(
+        p[0].message.contains("at least one [[balls]]"),
+        "{}",
+        p[0].message
+    );
+}

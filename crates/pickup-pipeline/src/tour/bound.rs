@@ -36,23 +36,76 @@ fn slowest(qa: &[f64], qb: &[f64], limits: &JointLimits, phase: fn(f64, f64, f64
         .fold(0.0, f64::max)
 }
 
-/// Cruise time over `d` at speed `v` (no acceleration phase: any entry and exit speed).
-fn cruise(d: f64, v: f64, _a: f64) -> f64 {
-    d.abs() / v
+/// Shortest time (s) over `d` (rad) entering at a speed of at most `u` and leaving at at
+/// most `w` (rad/s), with speed `v` and acceleration `a`: accelerate from `u` to the peak,
+/// decelerate to `w`, cruising at `v` if the peak would exceed it.
+#[must_use]
+pub fn between_speeds(d: f64, u: f64, w: f64, v: f64, a: f64) -> f64 {
+    let (d, u, w) = (d.abs(), u.min(v), w.min(v));
+    let peak = (a * d + 0.5 * (u * u + w * w)).sqrt();
+    if peak < u.max(w) {
+        // Too short to use both speeds: the speed stays at most max(u, w).
+        return d / u.max(w);
+    }
+    if peak <= v {
+        (2.0 * peak - u - w) / a
+    } else {
+        (2.0 * v - u - w) / a + (d - (2.0 * v * v - u * u - w * w) / (2.0 * a)) / v
+    }
+}
+
+/// Shortest time (s) for one joint to start at rest at `xs[0]`, pass every `xs[i]` in order
+/// and end at rest at the last, with speed `v` and acceleration `a`: wherever the sequence
+/// turns back the joint's position has an extremum beyond the turning value, where its
+/// speed is 0, so the motion is at least one rest-to-rest move over every monotone run.
+#[must_use]
+pub fn through(xs: &[f64], v: f64, a: f64) -> f64 {
+    let mut total = 0.0;
+    let first = xs.first().copied().unwrap_or(0.0);
+    let (mut start, mut last, mut dir) = (first, first, 0.0);
+    for &x in xs.iter().skip(1) {
+        let step = x - last;
+        if step == 0.0 {
+            continue;
+        }
+        if dir != 0.0 && step.signum() != dir {
+            total += rest_to_rest(last - start, v, a);
+            start = last;
+        }
+        dir = step.signum();
+        last = x;
+    }
+    total + rest_to_rest(last - start, v, a)
 }
 
 /// A lower bound (s) of a leg that starts at rest at `a`, passes `a_up` (the top of the
 /// lift-off) and `b_up` (the top of the descent) and ends at rest at `b`: the larger of the
-/// slowest joint's rest-to-rest time from `a` to `b` and the sum of the three parts' bounds
-/// (lift-off from rest, the middle at full speed, descent to rest). Both hold for any
-/// motion through those waypoints in that order within the limits.
+/// slowest joint's [`through`] time over the four configurations and the parts' bound. The
+/// lift-off takes `t1 >= L1` (its slowest joint from rest), the descent `t3 >= L3`, and in
+/// between every joint covers its middle distance entering at a speed of at most `a t1`
+/// and leaving at at most `a t3` ([`between_speeds`]); `t1 + t2` grows with `t1` (a faster
+/// entry saves at most `1/a` s per rad/s), so `L1 + L3 + ` the slowest joint's middle time
+/// at `t1 = L1`, `t3 = L3` holds. Both hold for any motion through those waypoints in that
+/// order within the limits.
 #[must_use]
 pub fn leg(a: &[f64], a_up: &[f64], b_up: &[f64], b: &[f64], limits: &JointLimits) -> f64 {
-    let whole = slowest(a, b, limits, rest_to_rest);
-    let parts = slowest(a, a_up, limits, from_rest)
-        + slowest(a_up, b_up, limits, cruise)
-        + slowest(b_up, b, limits, from_rest);
-    whole.max(parts)
+    let whole = (0..a.len().min(limits.len()))
+        .map(|j| {
+            let (v, acc) = limits[j];
+            through(&[a[j], a_up[j], b_up[j], b[j]], v, acc)
+        })
+        .fold(0.0, f64::max);
+    let (l1, l3) = (
+        slowest(a, a_up, limits, from_rest),
+        slowest(b_up, b, limits, from_rest),
+    );
+    let middle = a_up
+        .iter()
+        .zip(b_up)
+        .zip(limits)
+        .map(|((x, y), &(v, acc))| between_speeds(y - x, acc * l1, acc * l3, v, acc))
+        .fold(0.0, f64::max);
+    whole.max(l1 + l3 + middle)
 }
 
 #[cfg(test)]
@@ -76,7 +129,41 @@ mod tests {
         let (a, a_up, b_up, b) = ([0.0, 0.0], [0.0, 0.1], [1.0, 0.1], [1.0, 0.0]);
         let t = leg(&a, &a_up, &b_up, &b, &l);
         assert!(t >= rest_to_rest(1.0, 1.0, 1.0));
-        let parts = from_rest(0.1, 1.0, 1.0) + 1.0 + from_rest(0.1, 1.0, 1.0);
-        assert!((t - parts.max(2.0)).abs() < 1e-12, "{t}");
+        // Joint 2 goes up 0.1 and back: two rest-to-rest moves of 0.1 (2 sqrt(0.1) each).
+        let turns = 4.0 * 0.1f64.sqrt();
+        let l = from_rest(0.1, 1.0, 1.0);
+        let parts = 2.0 * l + between_speeds(1.0, l, l, 1.0, 1.0);
+        assert!((t - parts.max(2.0).max(turns)).abs() < 1e-12, "{t}");
+    }
+
+    #[test]
+    fn between_speeds_reduces_to_rest_to_rest_and_saves_with_a_running_start() {
+        for d in [0.01, 0.5, 3.0, 20.0] {
+            let r = rest_to_rest(d, 2.0, 1.0);
+            assert!(
+                (between_speeds(d, 0.0, 0.0, 2.0, 1.0) - r).abs() < 1e-12,
+                "{d}"
+            );
+            let fast = between_speeds(d, 1.0, 0.0, 2.0, 1.0);
+            // A running start at 1 rad/s saves at most 1/a = 1 s and never costs.
+            assert!(
+                fast <= r + 1e-12 && fast >= r - 1.0 - 1e-12,
+                "{d}: {fast} vs {r}"
+            );
+        }
+        // Entering at full speed: the cruise plus the braking.
+        let t = between_speeds(10.0, 2.0, 0.0, 2.0, 1.0);
+        assert!((t - (2.0 + (10.0 - 2.0) / 2.0)).abs() < 1e-12, "{t}");
+    }
+
+    #[test]
+    fn through_splits_at_every_turn_and_merges_monotone_runs() {
+        // Monotone: one move of 3.
+        let t = through(&[0.0, 1.0, 1.0, 3.0], 10.0, 1.0);
+        assert!((t - rest_to_rest(3.0, 10.0, 1.0)).abs() < 1e-12);
+        // Up 1, down 2, up 2: three moves.
+        let t = through(&[0.0, 1.0, -1.0, 1.0], 10.0, 1.0);
+        let want = rest_to_rest(1.0, 10.0, 1.0) + 2.0 * rest_to_rest(2.0, 10.0, 1.0);
+        assert!((t - want).abs() < 1e-12, "{t} vs {want}");
     }
 }

@@ -28,8 +28,8 @@ use std::sync::Arc;
 use apf_plan::DistanceField;
 use dh_kin::{Branch, Elbow};
 use glam::DVec3;
-pub use pick_tour::{Node, Order, Tour};
-use pick_tour::{CostMatrix, TourProblem};
+pub use pick_tour::{CostMatrix, Node, Order, Tour, TourProblem};
+
 use rayon::prelude::*;
 
 use crate::arm::ArmModel;
@@ -113,6 +113,9 @@ pub struct TourOptions {
     pub seed: u64,
     /// Threads planning legs (0: one per core).
     pub threads: usize,
+    /// Fields of at most this many balls plan every pair of places before ordering
+    /// ([`PLAN_ALL_PAIRS_MAX`] by default; 0 keeps the lazy evaluation for every field).
+    pub plan_all_pairs_max: usize,
 }
 
 impl Default for TourOptions {
@@ -121,6 +124,7 @@ impl Default for TourOptions {
             order: Order::Optimal,
             seed: 1,
             threads: 0,
+            plan_all_pairs_max: PLAN_ALL_PAIRS_MAX,
         }
     }
 }
@@ -145,6 +149,48 @@ pub struct Leg {
     pub to: Node,
     /// Its planned, verified motion; `None` when both ends are one place (no motion).
     pub outcome: Option<Arc<Outcome>>,
+}
+
+/// Samples per vertical part at which [`vertical_deviation`] measures the tool.
+pub const VERTICAL_SAMPLES: usize = 64;
+
+/// Largest horizontal distance (m) of the tool from the vertical line through the start
+/// during a leg's lift-off (the segments from the start whose path points are straight above
+/// it) and through the goal during its descent, at [`VERTICAL_SAMPLES`] instants of each
+/// segment: how vertical the smooth motion's vertical parts are.
+#[must_use]
+pub fn vertical_deviation(o: &Outcome) -> f64 {
+    let (Some(&a), Some(&b)) = (o.path.first(), o.path.last()) else {
+        return 0.0;
+    };
+    let above = |p: DVec3, end: DVec3| (p - end).truncate().length() < SAME_PLACE;
+    let n = o.path.len();
+    let lift = o.path.iter().take_while(|&&p| above(p, a)).count();
+    let descent = o.path.iter().rev().take_while(|&&p| above(p, b)).count();
+    let starts = o.trajectory.segment_starts();
+    let ends: Vec<f64> = starts
+        .iter()
+        .skip(1)
+        .copied()
+        .chain([o.trajectory.total_duration()])
+        .collect();
+    let mut worst = 0.0f64;
+    let vertical = (0..lift.saturating_sub(1).min(n - 1))
+        .map(|s| (s, a))
+        .chain((n.saturating_sub(descent)..n - 1).map(|s| (s, b)));
+    for (seg, end) in vertical {
+        let (Some(&t0), Some(&t1)) = (starts.get(seg), ends.get(seg)) else {
+            continue;
+        };
+        for k in 0..=VERTICAL_SAMPLES {
+            let t = t0 + (t1 - t0) * k as f64 / VERTICAL_SAMPLES as f64;
+            let q = o.trajectory.sample_at(t).position;
+            if let Ok(p) = o.robot.tool_position(&q) {
+                worst = worst.max((p - end).truncate().length());
+            }
+        }
+    }
+    worst
 }
 
 impl Leg {
@@ -185,6 +231,9 @@ pub struct TourOutcome {
     pub legs_planned: usize,
     /// Legs the ordering could use (every pair of places).
     pub pairs: usize,
+    /// The real time (s) of every leg planned (file ball indices), `+inf` for a leg that
+    /// could not be planned or did not verify.
+    pub leg_times: BTreeMap<(Node, Node), f64>,
     /// The joined trajectory and its verification.
     pub joined: join::Joined,
 }
@@ -455,9 +504,10 @@ impl Lazy<'_> {
                 Err(e) => return Ok(self.stuck(kept).unwrap_or(Err(e))?),
             };
             let legs: Vec<(Node, Node)> = legs_of(&tour.trips).into_iter().map(file).collect();
-            if legs.iter().all(|&(a, b)| {
-                self.same_place(a, b) || self.planned.contains_key(&(a, b))
-            }) {
+            if legs
+                .iter()
+                .all(|&(a, b)| self.same_place(a, b) || self.planned.contains_key(&(a, b)))
+            {
                 return Ok(Ordered::Tour(tour, true));
             }
             self.rounds += 1;
@@ -541,7 +591,20 @@ fn invalid(s: &Scenario, key: &str, message: String) -> TourError {
     }))
 }
 
-fn plan_tour_here(scenario: &Scenario, options: TourOptions) -> Result<TourOutcome, TourError> {
+/// The places of a tour: home, the basket, every ball (`None` when skipped, with why).
+struct Places {
+    home: Place,
+    basket: Place,
+    balls: Vec<Option<Place>>,
+    skipped: Vec<Skipped>,
+    limits: Vec<(f64, f64)>,
+}
+
+/// Runs `f` on the tour's scenario, robot, arm model and places.
+fn with_places<R>(
+    scenario: &Scenario,
+    f: impl FnOnce(&TourSpec, &Scenario, &Robot, &ArmModel<'_>, Places) -> Result<R, TourError>,
+) -> Result<R, TourError> {
     let spec = scenario.tour.as_ref().ok_or_else(|| TourError::NoTour {
         scenario: scenario.name.clone(),
     })?;
@@ -581,8 +644,70 @@ fn plan_tour_here(scenario: &Scenario, options: TourOptions) -> Result<TourOutco
         .zip(&robot.max_acceleration)
         .map(|(&v, &a)| (v, a))
         .collect();
+    let places = Places {
+        home,
+        basket,
+        balls,
+        skipped,
+        limits,
+    };
+    f(spec, &base, &robot, &model, places)
+}
+
+/// The ordering problem of a tour scenario on the legs' lower bounds ([`bound::leg`], no leg
+/// planned): the file indices of the balls within reach, the problem and the bound matrix
+/// over them. What the study (docs/TOUR.md) orders many fields on.
+///
+/// # Errors
+/// As [`plan_tour`] for the scenario and its places.
+pub fn bound_costs(
+    scenario: &Scenario,
+) -> Result<(Vec<usize>, TourProblem, CostMatrix), TourError> {
+    with_places(scenario, |spec, base, _, _, places| {
+        let lazy = Lazy {
+            base,
+            spec,
+            limits: places.limits,
+            home: places.home,
+            basket: places.basket,
+            balls: places.balls,
+            planned: BTreeMap::new(),
+            rounds: 0,
+        };
+        let kept: Vec<usize> = (0..spec.balls.len())
+            .filter(|&i| lazy.balls[i].is_some())
+            .collect();
+        let problem = TourProblem::new(kept.len())?
+            .with_capacity(spec.capacity)?
+            .with_dwell(spec.dwell)?;
+        let c = lazy.matrix(&kept)?;
+        Ok((kept, problem, c))
+    })
+}
+
+fn plan_tour_here(scenario: &Scenario, options: TourOptions) -> Result<TourOutcome, TourError> {
+    with_places(scenario, |spec, base, robot, model, places| {
+        plan_with(spec, base, robot, model, places, options)
+    })
+}
+
+fn plan_with(
+    spec: &TourSpec,
+    base: &Scenario,
+    robot: &Robot,
+    model: &ArmModel<'_>,
+    places: Places,
+    options: TourOptions,
+) -> Result<TourOutcome, TourError> {
+    let Places {
+        home,
+        basket,
+        balls,
+        mut skipped,
+        limits,
+    } = places;
     let mut lazy = Lazy {
-        base: &base,
+        base,
         spec,
         limits,
         home,
@@ -594,7 +719,7 @@ fn plan_tour_here(scenario: &Scenario, options: TourOptions) -> Result<TourOutco
     let mut kept: Vec<usize> = (0..spec.balls.len())
         .filter(|&i| lazy.balls[i].is_some())
         .collect();
-    if kept.len() <= PLAN_ALL_PAIRS_MAX {
+    if kept.len() <= options.plan_all_pairs_max {
         lazy.plan(&Lazy::pairs(&kept));
     }
     // Each pass either orders the kept balls or skips one of them.
@@ -646,9 +771,19 @@ fn plan_tour_here(scenario: &Scenario, options: TourOptions) -> Result<TourOutco
                 .cloned(),
         })
         .collect();
-    let joined = join::join(&base, &robot, &model, &lazy.home.q, &legs, spec.dwell)?;
+    let joined = join::join(base, robot, model, &lazy.home.q, &legs, spec.dwell)?;
     Ok(TourOutcome {
         pairs: Lazy::pairs(&kept).len(),
+        leg_times: lazy
+            .planned
+            .iter()
+            .map(|(&k, p)| {
+                let t = p
+                    .as_ref()
+                    .map_or(f64::INFINITY, |o| o.trajectory.total_duration());
+                (k, t)
+            })
+            .collect(),
         legs_planned: lazy.planned.len(),
         rounds: lazy.rounds,
         scenario: base.clone(),

@@ -34,6 +34,9 @@ pub struct JsonLeg {
     pub path_points: usize,
     /// Planned with the whole arm's fields.
     pub whole_arm: bool,
+    /// Largest horizontal distance of the tool from the vertical line during the lift-off
+    /// and the descent (length unit, [`super::vertical_deviation`]).
+    pub vertical_deviation: f64,
     /// Its own verification (null without motion).
     pub verification: Option<JsonVerification>,
 }
@@ -167,6 +170,10 @@ pub fn json(o: &TourOutcome) -> JsonTour {
                 time: l.duration(),
                 path_points: l.outcome.as_ref().map_or(0, |x| x.path.len()),
                 whole_arm: l.outcome.as_ref().is_some_and(|x| x.whole_arm),
+                vertical_deviation: l
+                    .outcome
+                    .as_ref()
+                    .map_or(0.0, |x| super::vertical_deviation(x) * k),
                 verification: l
                     .outcome
                     .as_ref()
@@ -224,9 +231,22 @@ pub fn text(o: &TourOutcome) -> String {
         let balls: Vec<String> = trip.iter().map(|b| format!("ball {b}")).collect();
         let _ = writeln!(t, "  trip {}: {} -> basket", k + 1, balls.join(" -> "));
     }
-    let _ = writeln!(t, "{:<4} {:<10} {:<10} {:>9}", "leg", "from", "to", "time (s)");
+    let lu = &j.units.length;
+    let _ = writeln!(
+        t,
+        "{:<4} {:<10} {:<10} {:>9} {:>18}",
+        "leg",
+        "from",
+        "to",
+        "time (s)",
+        format!("off vertical {lu}")
+    );
     for (i, l) in j.legs.iter().enumerate() {
-        let _ = writeln!(t, "{:<4} {:<10} {:<10} {:>9.3}", i, l.from, l.to, l.time);
+        let _ = writeln!(
+            t,
+            "{:<4} {:<10} {:<10} {:>9.3} {:>18.3}",
+            i, l.from, l.to, l.time, l.vertical_deviation
+        );
     }
     let _ = writeln!(
         t,
@@ -323,7 +343,9 @@ pub fn svg(o: &TourOutcome) -> Result<String, ReportError> {
     let series = series
         .into_iter()
         .map(|(t, pts)| match t {
-            Some(t) => Series::line(format!("trip {}", t + 1), pts).colored(PALETTE[t % PALETTE.len()]),
+            Some(t) => {
+                Series::line(format!("trip {}", t + 1), pts).colored(PALETTE[t % PALETTE.len()])
+            }
             None => Series::line("to home", pts).colored(plotters::style::RGBColor(90, 90, 90)),
         })
         .collect();
@@ -381,7 +403,10 @@ pub fn svg(o: &TourOutcome) -> Result<String, ReportError> {
 /// as it was).
 pub fn write_all(o: &TourOutcome, dir: &Path) -> Result<Vec<PathBuf>, ReportError> {
     let files: Vec<(&str, String)> = vec![
-        ("report.json", serde_json::to_string_pretty(&json(o))? + "\n"),
+        (
+            "report.json",
+            serde_json::to_string_pretty(&json(o))? + "\n",
+        ),
         ("trajectory.csv", trajectory_csv(o)?),
         ("tour.svg", svg(o)?),
         (

@@ -14,3 +14,4 @@ mod paper;
 mod reports;
 mod robust;
 mod support;
+mod tour;

@@ -1,0 +1,348 @@
+//! `pickup tour`: the whole pick tour (issue 13). Every total is re-checked independently:
+//! against single-ball tours, against a brute force over every order on the real leg times,
+//! and the joined trajectory sample by sample (limits, closed-form FK, the ground).
+
+use std::collections::BTreeMap;
+
+use pickup_pipeline::tour::{self, Node, Order, TourOptions};
+use test_support::parse_csv;
+
+use crate::support::*;
+
+/// Ball centres (cm) on both sides of the field's pole, within the paper arm's reach.
+const BALLS: [[f64; 3]; 6] = [
+    [35.0, 20.0, 3.3],
+    [45.0, 30.0, 3.3],
+    [50.0, 12.0, 3.3],
+    [40.0, -15.0, 3.3],
+    [52.0, -20.0, 3.3],
+    [30.0, -25.0, 3.3],
+];
+
+/// Table 1 of docs/PAPER.md §2 (deg/s, deg/s²).
+const VMAX: [f64; 5] = [120.0, 120.0, 120.0, 150.0, 150.0];
+const AMAX: [f64; 5] = [50.0, 50.0, 50.0, 75.0, 75.0];
+
+/// Floating-point slack of the limit checks (the verifier's own).
+const SLACK: f64 = 1e-9;
+
+/// A tour scenario (cm, deg) with the ground, one pole and the basket's box.
+fn field(balls: &[[f64; 3]], capacity: usize) -> String {
+    let mut s = String::from(
+        "name = \"field\"\n[units]\nlength = \"cm\"\n[robot]\npreset = \"paper-5dof\"\n\
+         [task]\nbasket = [15, -40, 14]\n",
+    );
+    s += &format!("capacity = {capacity}\n");
+    s += "[[obstacles]]\nshape = \"ground\"\n";
+    s += "[[obstacles]]\nshape = \"cylinder\"\ncenter = [62, 0, 10]\nradius = 1\nheight = 20\n";
+    s += "[[obstacles]]\nshape = \"box\"\ncenter = [15, -40, 4]\nhalf_extents = [5, 5, 4]\n";
+    for b in balls {
+        s += &format!("[[balls]]\nposition = [{}, {}, {}]\n", b[0], b[1], b[2]);
+    }
+    s
+}
+
+fn tour_json(name: &str, text: &str, extra: &[&str]) -> serde_json::Value {
+    let file = scenario_file(name, text);
+    let mut args = vec!["tour", file.as_str(), "--json"];
+    args.extend_from_slice(extra);
+    let r = pickup(&args);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    r.json()
+}
+
+#[test]
+fn three_balls_with_capacity_one_take_the_sum_of_their_round_trips() {
+    let three = tour_json("tour-three", &field(&BALLS[..3], 1), &[]);
+    assert_eq!(three["trips"].as_array().expect("trips").len(), 3);
+    let singles: f64 = (0..3)
+        .map(|i| {
+            f(&tour_json(&format!("tour-single-{i}"), &field(&BALLS[i..=i], 1), &[])["total_time"])
+        })
+        .sum();
+    let total = f(&three["total_time"]);
+    assert!((total - singles).abs() < 1e-9, "{total} vs {singles}");
+    // The legs and the six dwells add up to the total.
+    let legs: f64 = three["legs"]
+        .as_array()
+        .expect("legs")
+        .iter()
+        .map(|l| f(&l["time"]))
+        .sum();
+    assert!(
+        (legs + 6.0 * 0.2 - total).abs() < 1e-9,
+        "{legs} + 1.2 vs {total}"
+    );
+}
+
+#[test]
+fn capacity_three_is_never_slower_than_capacity_one() {
+    let one = f(&tour_json("tour-cap1", &field(&BALLS[..4], 1), &[])["total_time"]);
+    let three = tour_json("tour-cap3", &field(&BALLS[..4], 3), &[]);
+    let t3 = f(&three["total_time"]);
+    assert!(t3 <= one + 1e-9, "capacity 3: {t3} s, capacity 1: {one} s");
+    assert!(
+        three["trips"]
+            .as_array()
+            .expect("trips")
+            .iter()
+            .all(|t| t.as_array().expect("trip").len() <= 3)
+    );
+    // The nearest-neighbour comparison is on the same real leg times: never faster.
+    assert!(f(&three["nearest"]["total_time"]) >= t3 - 1e-9);
+}
+
+/// Every order of `n` balls split into trips of at most `capacity`, the least total on
+/// `times` (brute force, independent of pick-tour).
+fn brute_force(n: usize, capacity: usize, dwell: f64, times: &BTreeMap<(Node, Node), f64>) -> f64 {
+    fn permutations(items: &mut Vec<usize>, k: usize, out: &mut Vec<Vec<usize>>) {
+        if k == items.len() {
+            out.push(items.clone());
+            return;
+        }
+        for i in k..items.len() {
+            items.swap(k, i);
+            permutations(items, k + 1, out);
+            items.swap(k, i);
+        }
+    }
+    let mut orders = Vec::new();
+    permutations(&mut (0..n).collect(), 0, &mut orders);
+    // Home is the basket in these fields: that leg has no motion (and is not planned).
+    let leg = |a: Node, b: Node| match times.get(&(a, b)) {
+        Some(&t) => t,
+        None if (a, b) == (Node::Basket, Node::Home) => 0.0,
+        None => f64::INFINITY,
+    };
+    let mut best = f64::INFINITY;
+    for order in &orders {
+        // Bit k of `cuts` set: a trip ends after the k-th ball of the order.
+        for cuts in 0u32..(1 << (n - 1)) {
+            let mut trips = vec![vec![order[0]]];
+            for k in 1..n {
+                if cuts & (1 << (k - 1)) != 0 {
+                    trips.push(Vec::new());
+                }
+                trips.last_mut().expect("trip").push(order[k]);
+            }
+            if trips.iter().any(|t| t.len() > capacity) {
+                continue;
+            }
+            let mut total = dwell * (n + trips.len()) as f64 + leg(Node::Basket, Node::Home);
+            for (k, trip) in trips.iter().enumerate() {
+                let mut at = if k == 0 { Node::Home } else { Node::Basket };
+                for &b in trip {
+                    total += leg(at, Node::Ball(b));
+                    at = Node::Ball(b);
+                }
+                total += leg(at, Node::Basket);
+            }
+            best = best.min(total);
+        }
+    }
+    best
+}
+
+#[test]
+fn optimal_order_equals_brute_force_and_the_lazy_evaluation_plans_fewer_legs() {
+    let path = scenario_file("tour-brute", &field(&BALLS, 2));
+    let s = pickup_pipeline::run::load_checked(std::path::Path::new(&path)).expect("valid");
+    let options = TourOptions {
+        threads: 2,
+        ..TourOptions::default()
+    };
+    // Six balls: every pair planned, the brute force runs on real times only.
+    let all = tour::plan_tour(&s, options).expect("tour");
+    assert_eq!(
+        all.leg_times.len(),
+        all.pairs - 1,
+        "every pair but basket -> home (one place)"
+    );
+    let best = brute_force(BALLS.len(), 2, 0.2, &all.leg_times);
+    assert!(
+        (all.tour.total - best).abs() < 1e-9,
+        "{} vs brute force {best}",
+        all.tour.total
+    );
+    // The lazy evaluation on the same field: the same optimum (the exact solver on lower
+    // bounds is optimal once its tour uses planned legs only), fewer legs planned.
+    let lazy = tour::plan_tour(
+        &s,
+        TourOptions {
+            plan_all_pairs_max: 0,
+            ..options
+        },
+    )
+    .expect("lazy");
+    assert!(lazy.converged);
+    assert!(
+        (lazy.tour.total - best).abs() < 1e-9,
+        "lazy {} vs {best}",
+        lazy.tour.total
+    );
+    assert!(lazy.legs_planned <= all.legs_planned);
+    for (k, t) in &lazy.leg_times {
+        assert_eq!(all.leg_times.get(k), Some(t), "leg {k:?} is planned alike");
+    }
+    // Nearest neighbour on the same times is no faster.
+    let nn = tour::plan_tour(
+        &s,
+        TourOptions {
+            order: Order::Nearest,
+            ..options
+        },
+    )
+    .expect("nn");
+    assert!(nn.tour.total >= best - 1e-9);
+}
+
+#[test]
+fn unreachable_and_colliding_balls_are_reported_and_skipped() {
+    let mut balls = BALLS[..2].to_vec();
+    balls.push([70.0, 0.0, 3.3]); // beyond reach
+    balls.push([15.0, -40.0, 3.0]); // inside the basket's box
+    let text = field(&balls, 2);
+    let j = tour_json("tour-skip", &text, &[]);
+    let skipped = j["skipped"].as_array().expect("skipped");
+    assert_eq!(skipped.len(), 2, "{skipped:?}");
+    assert_eq!(skipped[0]["ball"], 2);
+    let reason = skipped[0]["reason"].as_str().expect("reason");
+    assert!(reason.contains("out of reach"), "{reason}");
+    assert_eq!(skipped[1]["ball"], 3);
+    let reason = skipped[1]["reason"].as_str().expect("reason");
+    assert!(
+        reason.contains("collides") && reason.contains("obstacles[2]"),
+        "{reason}"
+    );
+    let picked: Vec<u64> = j["trips"]
+        .as_array()
+        .expect("trips")
+        .iter()
+        .flat_map(|t| {
+            t.as_array()
+                .expect("trip")
+                .iter()
+                .map(|b| b.as_u64().expect("ball"))
+        })
+        .collect();
+    let mut sorted = picked.clone();
+    sorted.sort_unstable();
+    assert_eq!(sorted, vec![0, 1]);
+    // --all: a skipped ball fails the command.
+    let file = scenario_file("tour-skip-all", &text);
+    let r = pickup(&["tour", &file, "--all"]);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("--all: 2 ball(s) skipped"),
+        "{}",
+        r.stderr
+    );
+}
+
+#[test]
+fn joined_trajectory_is_verified_at_every_sample() {
+    let file = scenario_file("tour-joined", &field(&BALLS[..3], 2));
+    let dir = temp_dir("tour-joined-out");
+    let out = dir.join("out");
+    let r = pickup(&["tour", &file, "--out", out.to_str().expect("utf-8")]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).expect("json"))
+            .expect("json");
+    assert_eq!(report["verification"]["verified"], true);
+    assert_eq!(report["status"], "verified");
+    for name in ["tour.svg", "report.html"] {
+        assert!(out.join(name).is_file(), "{name}");
+    }
+    let csv = std::fs::read_to_string(out.join("trajectory.csv")).expect("csv");
+    let header = csv.lines().next().expect("header");
+    assert!(
+        header.starts_with("t_s,q1_deg") && header.ends_with("x_cm,y_cm,z_cm,leg"),
+        "{header}"
+    );
+    let rows = parse_csv(&csv);
+    let legs = report["legs"].as_array().expect("legs").len();
+    let total = f(&report["total_time"]);
+    let dt = 1.0 / 1000.0;
+    let mut last_leg = 0.0;
+    for (k, row) in rows.iter().enumerate() {
+        let t: f64 = row.label.parse().expect("t");
+        let v = &row.values;
+        let (q, vel, acc) = (&v[0..5], &v[5..10], &v[10..15]);
+        for j in 0..5 {
+            assert!(
+                vel[j].abs() <= VMAX[j] * (1.0 + SLACK),
+                "t {t}: v{} = {}",
+                j + 1,
+                vel[j]
+            );
+            assert!(
+                acc[j].abs() <= AMAX[j] * (1.0 + SLACK),
+                "t {t}: a{} = {}",
+                j + 1,
+                acc[j]
+            );
+        }
+        // The tool position from the closed-form FK, and the ground.
+        let p = paper_fk_cm(q);
+        for (a, b) in p.iter().zip(&v[15..18]) {
+            assert!(
+                (a - b).abs() < 1e-4,
+                "t {t}: fk {p:?} vs csv {:?}",
+                &v[15..18]
+            );
+        }
+        assert!(v[17] > 0.0, "t {t}: the tool at z = {} cm", v[17]);
+        // Continuity: no joint moves faster than its limit between samples.
+        if let Some(prev) = k.checked_sub(1).map(|i| &rows[i].values) {
+            for j in 0..5 {
+                assert!(
+                    (q[j] - prev[j]).abs() <= VMAX[j] * dt * (1.0 + 1e-6) + 1e-6,
+                    "t {t}: jump in q{}",
+                    j + 1
+                );
+            }
+        }
+        assert!(
+            v[18] >= last_leg && (v[18] as usize) < legs,
+            "t {t}: leg {}",
+            v[18]
+        );
+        last_leg = v[18];
+        assert!(t <= total + dt);
+    }
+    assert!(
+        (rows.len() as f64 - total / dt).abs() <= 2.0,
+        "{} samples for {total} s",
+        rows.len()
+    );
+}
+
+#[test]
+fn threads_one_and_two_give_the_same_report() {
+    let text = field(&BALLS[..4], 2);
+    let one = tour_json("tour-t1", &text, &["--threads", "1"]);
+    let two = tour_json("tour-t2", &text, &["--threads", "2"]);
+    assert_eq!(one, two);
+}
+
+#[test]
+fn plan_on_a_tour_scenario_says_to_use_tour() {
+    let file = scenario_file("tour-plan", &field(&BALLS[..1], 1));
+    let r = pickup(&["plan", &file]);
+    assert_eq!(r.code, 2, "{}", r.stderr);
+    assert!(r.stderr.contains("pickup tour"), "{}", r.stderr);
+    let r = pickup(&["validate", &file]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+}
+
+#[test]
+fn the_example_tours_validate() {
+    for file in [
+        "scenarios/tour/tennis-court.toml",
+        "scenarios/tour/field-20.toml",
+    ] {
+        let r = pickup(&["validate", file]);
+        assert_eq!(r.code, 0, "{file}: {}", r.stderr);
+    }
+}
