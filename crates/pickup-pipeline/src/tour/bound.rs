@@ -62,17 +62,18 @@ pub fn between_speeds(d: f64, u: f64, w: f64, v: f64, a: f64) -> f64 {
 pub fn through(xs: &[f64], v: f64, a: f64) -> f64 {
     let mut total = 0.0;
     let first = xs.first().copied().unwrap_or(0.0);
-    let (mut start, mut last, mut dir) = (first, first, 0.0);
+    let (mut start, mut last) = (first, first);
+    let mut dir = std::cmp::Ordering::Equal;
     for &x in xs.iter().skip(1) {
-        let step = x - last;
-        if step == 0.0 {
+        let step = x.total_cmp(&last);
+        if step.is_eq() {
             continue;
         }
-        if dir != 0.0 && step.signum() != dir {
+        if dir.is_ne() && step != dir {
             total += rest_to_rest(last - start, v, a);
             start = last;
         }
-        dir = step.signum();
+        dir = step;
         last = x;
     }
     total + rest_to_rest(last - start, v, a)

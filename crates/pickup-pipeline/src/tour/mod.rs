@@ -44,6 +44,12 @@ pub const MAX_ROUNDS: usize = 64;
 /// Fields of at most this many balls plan every pair of places before ordering.
 pub const PLAN_ALL_PAIRS_MAX: usize = 6;
 
+/// Largest sample rate of a leg's own verification (Hz): its clearance is certified between
+/// samples (Lipschitz bounds) and its limits checked on exact extrema, so a leg verified at
+/// this rate is verified at any higher one; the joined trajectory is verified at the file's
+/// `output.sample_rate`.
+pub const LEG_SAMPLE_RATE_HZ: f64 = 100.0;
+
 /// Places closer than this (m) are one place: the leg between them has no motion.
 pub const SAME_PLACE: f64 = 1e-9;
 
@@ -332,6 +338,9 @@ fn plan_one(base: &Scenario, a: DVec3, b: DVec3, height: f64) -> Planned {
     let mut s = base.clone();
     s.task.start = a;
     s.task.goal = b;
+    // Certified between samples either way; the joined trajectory is verified at the
+    // file's rate.
+    s.output.sample_rate = s.output.sample_rate.min(LEG_SAMPLE_RATE_HZ);
     let v = Verticals {
         lift: height,
         descent: height,
@@ -501,7 +510,7 @@ impl Lazy<'_> {
             let c = self.matrix(kept)?;
             let tour = match pick_tour::solve(&problem, &c, order, seed) {
                 Ok(t) => t,
-                Err(e) => return Ok(self.stuck(kept).unwrap_or(Err(e))?),
+                Err(e) => return self.stuck(kept).unwrap_or(Err(e)),
             };
             let legs: Vec<(Node, Node)> = legs_of(&tour.trips).into_iter().map(file).collect();
             if legs
@@ -530,7 +539,7 @@ impl Lazy<'_> {
                 },
                 false,
             )),
-            Err(e) => Ok(self.stuck(kept).unwrap_or(Err(e))?),
+            Err(e) => self.stuck(kept).unwrap_or(Err(e)),
         }
     }
 

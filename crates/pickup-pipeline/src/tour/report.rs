@@ -311,6 +311,9 @@ pub fn trajectory_csv(o: &TourOutcome) -> Result<String, ReportError> {
     Ok(out)
 }
 
+/// A trip (`None`: the way home) and its tool path in the top view.
+type TripPath = (Option<usize>, Vec<(f64, f64)>);
+
 /// `tour.svg`: the top view of the tour, one colour per trip, the balls numbered as in the
 /// file, the basket, home, skipped balls crossed, the obstacles.
 ///
@@ -322,7 +325,7 @@ pub fn svg(o: &TourOutcome) -> Result<String, ReportError> {
     let xy = |p: glam::DVec3| (p.x * k, p.y * k);
     let mut series = Vec::new();
     let trips = trips_of_legs(o);
-    let mut current: Option<(Option<usize>, Vec<(f64, f64)>)> = None;
+    let mut current: Option<TripPath> = None;
     for (l, trip) in o.legs.iter().zip(trips) {
         let points: Vec<(f64, f64)> = l
             .outcome
