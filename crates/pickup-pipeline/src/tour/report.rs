@@ -311,10 +311,13 @@ pub fn trajectory_csv(o: &TourOutcome) -> Result<String, ReportError> {
     Ok(out)
 }
 
+/// Samples of each leg's executed tool path in `tour.svg`.
+const SVG_LEG_SAMPLES: usize = 60;
+
 /// A trip (`None`: the way home) and its tool path in the top view.
 type TripPath = (Option<usize>, Vec<(f64, f64)>);
 
-/// `tour.svg`: the top view of the tour, one colour per trip, the balls numbered as in the
+/// `tour.svg`: the top view of the tour (the executed tool path), one colour per trip, the balls numbered as in the
 /// file, the basket, home, skipped balls crossed, the obstacles.
 ///
 /// # Errors
@@ -327,10 +330,21 @@ pub fn svg(o: &TourOutcome) -> Result<String, ReportError> {
     let trips = trips_of_legs(o);
     let mut current: Option<TripPath> = None;
     for (l, trip) in o.legs.iter().zip(trips) {
+        // The executed tool path (FK of the motion), not the planned waypoints: across, a
+        // joint-space leg curves.
         let points: Vec<(f64, f64)> = l
             .outcome
             .as_ref()
-            .map(|x| x.path.iter().map(|&p| xy(p)).collect())
+            .map(|x| {
+                let total = x.trajectory.total_duration();
+                (0..=SVG_LEG_SAMPLES)
+                    .filter_map(|k| {
+                        let t = total * k as f64 / SVG_LEG_SAMPLES as f64;
+                        let q = x.trajectory.sample_at(t).position;
+                        o.robot.tool_position(&q).ok().map(xy)
+                    })
+                    .collect()
+            })
             .unwrap_or_default();
         match &mut current {
             Some((t, pts)) if *t == trip => pts.extend(points),
