@@ -88,7 +88,7 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
         /// Every ball must be picked: a skipped ball (out of reach, in collision) fails
-        /// (exit code 1).
+        /// (exit code 1), as `task.pick_all = true` does.
         #[arg(long)]
         all: bool,
     },
@@ -427,9 +427,11 @@ fn tour(
                 .join("\n  ")
         )));
     }
-    if all && !outcome.skipped.is_empty() {
+    let pick_all = outcome.scenario.tour.as_ref().is_some_and(|t| t.pick_all);
+    if (all || pick_all) && !outcome.skipped.is_empty() {
         return Err(Failure::failed(format!(
-            "--all: {} ball(s) skipped: {}",
+            "{}: {} ball(s) skipped: {}",
+            if all { "--all" } else { "task.pick_all" },
             outcome.skipped.len(),
             outcome
                 .skipped

@@ -716,10 +716,17 @@ fn tour_ends_given(root: &Reader<'_, '_>) -> bool {
 }
 
 /// The tour keys of `[task]`.
-const TOUR_KEYS: [&str; 5] = ["basket", "capacity", "approach_height", "dwell", "home"];
+const TOUR_KEYS: [&str; 6] = [
+    "basket",
+    "capacity",
+    "approach_height",
+    "dwell",
+    "home",
+    "pick_all",
+];
 
 /// The tour keys of `[task]` (`basket`, `capacity`, `approach_height`, `dwell`, `home`,
-/// the basket by default) without the balls; `None` unless `given` (the file has balls or
+/// the basket by default, `pick_all`) without the balls; `None` unless `given` (the file has balls or
 /// one of these keys), then `basket` is required.
 fn tour_keys(t: &mut Reader<'_, '_>, given: bool) -> Option<TourSpec> {
     let mut spec = TourSpec {
@@ -729,6 +736,7 @@ fn tour_keys(t: &mut Reader<'_, '_>, given: bool) -> Option<TourSpec> {
         approach_height: super::model::DEFAULT_APPROACH_HEIGHT,
         dwell: super::model::DEFAULT_DWELL,
         home: DVec3::ZERO,
+        pick_all: false,
     };
     if given {
         t.require(
@@ -751,6 +759,7 @@ fn tour_keys(t: &mut Reader<'_, '_>, given: bool) -> Option<TourSpec> {
     );
     spec.home = spec.basket;
     t.point("home", &mut spec.home);
+    t.leaf("pick_all", &mut spec.pick_all);
     given.then_some(spec)
 }
 

@@ -243,6 +243,9 @@ pub struct TourSpec {
     pub dwell: f64,
     /// Where the tour starts and ends (m, `task.home`; the basket by default).
     pub home: DVec3,
+    /// Every ball must be picked (`task.pick_all`): a skipped ball fails `pickup tour`, as
+    /// `--all` does.
+    pub pick_all: bool,
 }
 
 /// An obstacle (SI).

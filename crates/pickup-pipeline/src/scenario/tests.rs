@@ -570,3 +570,19 @@ fn a_task_basket_needs_balls() {
         p[0].message
     );
 }
+
+#[test]
+fn task_pick_all_is_a_boolean() {
+    let s = parse(
+        &TOUR.replace(
+            "basket = [15, -40, 14]\n",
+            "basket = [15, -40, 14]\npick_all = true\n",
+        ),
+        "t",
+        "t",
+    )
+    .expect("valid");
+    assert!(s.tour.expect("tour").pick_all);
+    let p = tour_problem("pick_all = 1");
+    assert_eq!(p[0].key, "task.pick_all", "{p:?}");
+}

@@ -237,6 +237,15 @@ fn unreachable_and_colliding_balls_are_reported_and_skipped() {
         "{}",
         r.stderr
     );
+    // The same from the file's `task.pick_all`.
+    let strict = text.replace("capacity = 2\n", "capacity = 2\npick_all = true\n");
+    let r = pickup(&["tour", &scenario_file("tour-skip-key", &strict)]);
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(
+        r.stderr.contains("task.pick_all: 2 ball(s) skipped"),
+        "{}",
+        r.stderr
+    );
 }
 
 #[test]
