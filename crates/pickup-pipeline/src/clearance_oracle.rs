@@ -206,7 +206,7 @@ pub fn tool_couplings(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use apf_plan::{Cylinder, DistanceField};
+    use apf_plan::{Cylinder, DistanceField, Sphere};
     use dh_kin::PitchYawTarget;
 
     #[test]
@@ -233,10 +233,6 @@ mod tests {
     #[test]
     fn the_active_piece_gradient_matches_central_differences_of_the_whole_clearance() {
         let robot = Robot::from_spec(&crate::scenario::RobotSpec::paper()).unwrap();
-        let pole = Cylinder::new(DVec3::new(0.53, 0.10, 0.20), 0.01, 0.40).unwrap();
-        let fields: Vec<&dyn DistanceField> = vec![&pole];
-        let model = ArmModel::new(robot.chain(), &fields, 0.0, 0.0).unwrap();
-        let c = ArmClearance::new(&model);
         let arm = robot.pitch_yaw().unwrap();
         let q = arm
             .ik(&PitchYawTarget::new(
@@ -246,12 +242,33 @@ mod tests {
             ))
             .unwrap()[0]
             .q;
-        // The pole is the worst reading, against a moving piece.
+        // A sphere 1 cm beside the middle of the forearm (piece 2): the closest point lies
+        // inside one piece, where the clearance is smooth. (At a point shared by two pieces,
+        // or along a piece parallel to a pole, the minimum over pieces has a kink and no
+        // gradient to compare.)
+        let free: Vec<&dyn DistanceField> = Vec::new();
+        let mut points = Vec::new();
+        ArmModel::new(robot.chain(), &free, 0.0, 0.0)
+            .unwrap()
+            .points_into(&q, &mut points)
+            .unwrap();
+        let (a, b) = (points[2], points[3]);
+        let side = (b - a).cross(DVec3::Z).normalize();
+        let ball = Sphere::new(a.lerp(b, 0.5) + side * 0.03, 0.02).unwrap();
+        let fields: Vec<&dyn DistanceField> = vec![&ball];
+        let model = ArmModel::new(robot.chain(), &fields, 0.0, 0.0).unwrap();
+        let c = ArmClearance::new(&model);
+        // The sphere is the worst reading, against piece 2 alone (every other piece at least
+        // 1 mm farther).
         let worst = model.check(&q).unwrap().worst(0.0).unwrap();
         assert!(
-            matches!(worst.1.contact, Contact::Obstacle { piece: Some(_), .. }),
+            matches!(worst.1.contact, Contact::Obstacle { piece: Some(2), .. }),
             "{worst:?}"
         );
+        for k in (0..points.len() - 1).filter(|&k| k != 2) {
+            let other = model.obstacle_reading(&points[k..k + 2]).unwrap().value;
+            assert!(other > worst.0 + 1e-3, "piece {k}: {other} vs {}", worst.0);
+        }
         let mut fast = [0.0; 5];
         c.gradient(&q, &mut fast);
         // Independently: central differences of the whole clearance, written out here.

@@ -462,11 +462,15 @@ pub fn json(o: &Outcome) -> JsonReport {
         planner: JsonPlanner {
             method: match o.planner_used {
                 PlannerUsed::JointSpace => "rrt-connect".to_string(),
+                PlannerUsed::JointLine => "joint-line".to_string(),
                 _ => o.planner.method.name().to_string(),
             },
             ..planner_json(s, &o.planner)
         },
-        planner_used: o.planner_used.is_whole_arm().then(|| o.planner_used.name()),
+        // Left out for the tool-point plans (the paper's method), so their reports keep
+        // their keys.
+        planner_used: (!matches!(o.planner_used, PlannerUsed::ToolPoint(_)))
+            .then(|| o.planner_used.name()),
         path: o.path.iter().map(|&p| f.point_number(p)).collect(),
         joints: o
             .joints

@@ -151,7 +151,10 @@ pub fn geometry_problems(scenario: &Scenario) -> Vec<Diagnostic> {
     };
     let margin = scenario.planner.clearance;
     let robot = scenario.robot.as_ref().map(Robot::from_spec);
-    if (scenario.task.goal - scenario.task.start).length() < PATH_POINT_MERGE {
+    let ends = task_ends(scenario);
+    if !tour_only(scenario)
+        && (scenario.task.goal - scenario.task.start).length() < PATH_POINT_MERGE
+    {
         out.push(scenario.diagnostic(
             "task.goal",
             format!(
@@ -160,10 +163,7 @@ pub fn geometry_problems(scenario: &Scenario) -> Vec<Diagnostic> {
             ),
         ));
     }
-    for (key, p) in [
-        ("task.start", scenario.task.start),
-        ("task.goal", scenario.task.goal),
-    ] {
+    for &(key, p) in &ends {
         let f = crate::display::Format::new(scenario.units);
         for (i, field) in fields.iter().enumerate() {
             // The ground is the arm model's rule (the tip may touch it at the ends).
@@ -201,6 +201,27 @@ pub fn geometry_problems(scenario: &Scenario) -> Vec<Diagnostic> {
         out = end_pose_problems(scenario);
     }
     out
+}
+
+/// Whether the scenario is a tour without `task.start` and `task.goal` (then its task's
+/// start and goal are the tour's home and basket).
+fn tour_only(scenario: &Scenario) -> bool {
+    scenario.tour.is_some() && !scenario.gives("task.start")
+}
+
+/// The ends `validate` and `plan` check, with their keys: the start and the goal, or a
+/// tour's home and basket (once when they coincide).
+fn task_ends(scenario: &Scenario) -> Vec<(&'static str, DVec3)> {
+    let (start, goal) = (scenario.task.start, scenario.task.goal);
+    if !tour_only(scenario) {
+        return vec![("task.start", start), ("task.goal", goal)];
+    }
+    let home = if scenario.gives("task.home") && (start - goal).length() >= PATH_POINT_MERGE {
+        Some(("task.home", start))
+    } else {
+        None
+    };
+    home.into_iter().chain([("task.basket", goal)]).collect()
 }
 
 fn fmt_point(scenario: &Scenario, p: DVec3) -> String {
@@ -307,6 +328,9 @@ pub enum PlannerUsed {
     ToolSpaceArm(PlannerMethod),
     /// RRT-Connect over joint angles with the whole arm ([`crate::joint_plan`]).
     JointSpace,
+    /// A tour leg's straight joint-space motion between its raised ends ([`plan_leg`]): no
+    /// planner ran; the motion passed the whole-arm verification as it was.
+    JointLine,
 }
 
 impl PlannerUsed {
@@ -318,13 +342,14 @@ impl PlannerUsed {
             Self::ToolPoint(m) => m.name().to_string(),
             Self::ToolSpaceArm(m) => format!("{} (whole arm, tool space)", m.name()),
             Self::JointSpace => "rrt-connect (whole arm, joint space)".to_string(),
+            Self::JointLine => "joint-space line (tour leg)".to_string(),
         }
     }
 
     /// True for a whole-arm replan (tool space or joint space).
     #[must_use]
     pub fn is_whole_arm(&self) -> bool {
-        !matches!(self, Self::ToolPoint(_))
+        matches!(self, Self::ToolSpaceArm(_) | Self::JointSpace)
     }
 }
 
@@ -977,7 +1002,7 @@ fn plan_whole_arm(
 
 /// The arm model of a scenario: its obstacles (`fields`, keyed by their place in the
 /// file), the ground, the link radius and the required clearance.
-fn arm_model<'a>(
+pub(crate) fn arm_model<'a>(
     scenario: &Scenario,
     robot: &'a Robot,
     fields: &'a [&'a dyn DistanceField],
@@ -1041,10 +1066,7 @@ fn end_pose_problems_with(
     let lu = scenario.units.length.symbol();
     let clearance = scenario.planner.clearance;
     let mut out = Vec::new();
-    for (key, p) in [
-        ("task.start", scenario.task.start),
-        ("task.goal", scenario.task.goal),
-    ] {
+    for (key, p) in task_ends(scenario) {
         let tool = scenario.task.tool;
         let configurations: Vec<(String, Vec<f64>)> = match robot.pitch_yaw() {
             Some(arm) => {
@@ -1189,6 +1211,97 @@ fn branch_name(b: Branch) -> String {
 /// trajectory that fails verification is returned (with [`Outcome::verified`] false), not an
 /// error: the first attempt's.
 pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
+    plan_leg(scenario, Verticals::default())
+}
+
+/// The vertical parts of a leg of a pick tour (m): the tool lifts off the start straight up
+/// over `lift` and comes down onto the goal straight down from `descent` above it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Verticals {
+    /// Height of the vertical lift-off from the start (m).
+    pub lift: f64,
+    /// Height of the vertical descent onto the goal (m).
+    pub descent: f64,
+}
+
+impl Verticals {
+    fn none(self) -> bool {
+        self.lift <= 0.0 && self.descent <= 0.0
+    }
+
+    /// The scenario with its start and goal raised: what the planners plan between.
+    fn raise(self, scenario: &Scenario) -> Scenario {
+        let mut raised = scenario.clone();
+        raised.task.start.z += self.lift.max(0.0);
+        raised.task.goal.z += self.descent.max(0.0);
+        raised
+    }
+
+    /// The planner's run with the vertical parts added before and after its path: the start
+    /// and waypoints straight up from it, waypoints straight down onto the goal and the goal,
+    /// at most [`VERTICAL_SPACING`] apart (they keep a smooth motion on the vertical line).
+    fn wrap(self, scenario: &Scenario, mut run: PlannerRun) -> PlannerRun {
+        if self.none() {
+            return run;
+        }
+        let column = |end: DVec3, height: f64| -> Vec<DVec3> {
+            if height <= 0.0 {
+                return Vec::new();
+            }
+            // Bounded: height <= 1 m by the loader, so at most 80 points.
+            let n = (height / VERTICAL_SPACING)
+                .ceil()
+                .clamp(1.0, MAX_VERTICAL_POINTS) as usize;
+            (0..n)
+                .map(|k| end + DVec3::Z * (height * k as f64 / n as f64))
+                .collect()
+        };
+        let mut path = column(scenario.task.start, self.lift);
+        path.append(&mut run.plan.path);
+        path.extend(column(scenario.task.goal, self.descent).into_iter().rev());
+        run.plan.stats.length = apf_plan::path_length(&path);
+        run.plan.path = path;
+        run
+    }
+
+    /// The joint-space motion between the raised ends, as a planner's run of two points
+    /// (its clearance is the straight segment's, as for any run's path).
+    fn joint_space(raised: &Scenario, refs: &[&dyn DistanceField]) -> PlannerRun {
+        let path = vec![raised.task.start, raised.task.goal];
+        let min_clearance = apf_plan::min_clearance(&path, refs, PATH_CHECK_RESOLUTION);
+        PlannerRun {
+            method: raised.planner.method,
+            plan: Plan {
+                status: apf_plan::Status::Reached,
+                stats: apf_plan::Stats {
+                    length: apf_plan::path_length(&path),
+                    min_clearance,
+                    ..apf_plan::Stats::default()
+                },
+                path,
+            },
+            min_clearance,
+        }
+    }
+}
+
+/// Largest spacing of the waypoints along a leg's vertical parts (m).
+pub const VERTICAL_SPACING: f64 = 0.05;
+
+/// Most waypoints of one vertical part.
+const MAX_VERTICAL_POINTS: f64 = 80.0;
+
+/// [`plan`] for one leg of a pick tour from `task.start` to `task.goal`: the path goes
+/// straight up from the start over `verticals.lift`, across, and straight down onto the goal
+/// from `verticals.descent` (every part timed and verified as one motion). Across, the
+/// joint-space motion between the raised points is tried first (no waypoint between them,
+/// quick to time, close to the joints' fastest motion); only when it does not verify on any
+/// branch do the planners plan a tool path between the raised points, executed within
+/// `planner.path_tolerance` as `plan` does. With `Verticals::default()` this is [`plan`].
+///
+/// # Errors
+/// As [`plan`].
+pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, PipelineError> {
     let spec = scenario
         .robot
         .as_ref()
@@ -1214,23 +1327,6 @@ pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
             diagnostics: problems,
         }));
     }
-    let planner_run = run_planner_among(scenario, scenario.planner.method, &refs)?;
-    if !planner_run.plan.status.is_reached() {
-        let stop = planner_run
-            .plan
-            .path
-            .last()
-            .copied()
-            .unwrap_or(scenario.task.start);
-        return Err(PipelineError::NotReached {
-            method: scenario.planner.method,
-            status: planner_run.plan.status,
-            steps: planner_run.plan.stats.steps,
-            stop,
-            goal_distance: (scenario.task.goal - stop).length(),
-            run: Box::new(planner_run),
-        });
-    }
     let finish = |a: Attempt, planner_used: PlannerUsed| Outcome {
         scenario: scenario.clone(),
         robot: robot.clone(),
@@ -1246,6 +1342,51 @@ pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
     };
     let branches = branches(scenario, &robot);
     let tolerance = scenario.planner.path_tolerance_or_default();
+    let raised = if verticals.none() {
+        scenario.clone()
+    } else {
+        verticals.raise(scenario)
+    };
+    if !verticals.none() {
+        let run = verticals.wrap(scenario, Verticals::joint_space(&raised, &refs));
+        for &branch in &branches {
+            // No waypoint insertion: across, the motion is free to leave the Cartesian line.
+            let free = f64::INFINITY;
+            let attempt = execute(
+                scenario,
+                &robot,
+                spec,
+                &model,
+                run.clone(),
+                branch,
+                free,
+                false,
+            );
+            if let Ok(a) = attempt {
+                if a.verified() {
+                    return Ok(finish(a, PlannerUsed::JointLine));
+                }
+            }
+        }
+    }
+    let planner_run = run_planner_among(&raised, scenario.planner.method, &refs)?;
+    if !planner_run.plan.status.is_reached() {
+        let stop = planner_run
+            .plan
+            .path
+            .last()
+            .copied()
+            .unwrap_or(raised.task.start);
+        return Err(PipelineError::NotReached {
+            method: scenario.planner.method,
+            status: planner_run.plan.status,
+            steps: planner_run.plan.stats.steps,
+            stop,
+            goal_distance: (raised.task.goal - stop).length(),
+            run: Box::new(planner_run),
+        });
+    }
+    let planner_run = verticals.wrap(scenario, planner_run);
     let mut first: Option<Result<Attempt, PipelineError>> = None;
     // Whole-arm replanning helps only where the arm met something.
     let mut collided = false;
@@ -1282,13 +1423,14 @@ pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
             for &method in &methods {
                 // A replan that cannot start (no region, or an end its fields reject) leaves
                 // the tool-only result standing: the input was valid for that.
-                let Ok(Some(run)) = plan_whole_arm(scenario, arm, &model, *branch, method) else {
+                let Ok(Some(run)) = plan_whole_arm(&raised, arm, &model, *branch, method) else {
                     break;
                 };
                 tool_space_ran = true;
                 if !run.plan.status.is_reached() {
                     continue;
                 }
+                let run = verticals.wrap(scenario, run);
                 for tol in [tolerance, tolerance / ARM_RETRY_TOLERANCE_DIVISOR] {
                     let attempt = execute(
                         scenario,
@@ -1315,12 +1457,14 @@ pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
     // The paper's arm takes it after the tool-space route ran (not where an end is too near
     // the stretch or the base axis for that route's region, nor after an IK failure along the
     // tool path: those keep the tool-only result); a custom chain, whenever its tool-only
-    // motion collided or its path had no IK solution.
+    // motion collided or its path had no IK solution. Not for a tour leg's vertical parts
+    // (the route plans between the ends' configurations, not through the raised points).
     let ik_failed = matches!(first, Some(Err(PipelineError::Unreachable { .. })));
-    let joint_route = match robot.pitch_yaw() {
-        Some(_) => collided && tool_space_ran,
-        None => collided || ik_failed,
-    };
+    let joint_route = verticals.none()
+        && match robot.pitch_yaw() {
+            Some(_) => collided && tool_space_ran,
+            None => collided || ik_failed,
+        };
     if joint_route {
         if let Ok(Some(a)) = plan_joint_route(scenario, &robot, spec, &model, tolerance) {
             if a.verified() {
