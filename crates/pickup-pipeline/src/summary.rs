@@ -125,7 +125,12 @@ pub fn lower_bound(o: &Outcome) -> Option<LowerBound> {
 #[must_use]
 pub fn motion_line(o: &Outcome) -> String {
     let total = o.timing.total();
-    let name = o.scenario.timing.motion.name();
+    // The motion that ran: `optimal` falls back to `smooth` where it cannot apply (the
+    // fallback line says why).
+    let name = match o.timing.fallback {
+        Some(_) => "smooth (in place of optimal)",
+        None => o.scenario.timing.motion.name(),
+    };
     match lower_bound(o) {
         Some(b) => format!(
             "motion {name}: total {}; lower bound {} (joint {}'s bang-bang rest-to-rest time \

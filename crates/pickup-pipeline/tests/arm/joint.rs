@@ -123,12 +123,13 @@ fn a_custom_chain_whose_elbow_hits_a_sphere_is_replanned_in_joint_space() {
 }
 
 /// A box at the upper arm's height that no tool-held motion on the elbow-up branch clears
-/// (arm study, seed 202).
+/// (arm study, seed 202), timed rest-to-rest (the default `optimal` bends the tool-space
+/// RRT* path's own motion clear, so the joint-space route would not be reached).
 const BOX_SCENE: &str = "[units]\nlength = \"cm\"\n[robot]\npreset = \"paper-5dof\"\nlink_radius = 1\n\
 [task]\nbranch = \"elbow-up\"\nstart = [28.2739, -12.2803, 8.5081]\ngoal = [31.0433, 29.0540, 7.7544]\n\
 [[obstacles]]\nshape = \"box\"\ncenter = [20.8647, 1.9562, 33.3626]\nhalf_extents = [2.8267, 2.4132, 3.8077]\n\
 [planner]\nmethod = \"improved-apf\"\nmode = \"spatial\"\nstep = 2\n[timing]\nmethod = \"exact\"\n\
-[output]\nsample_rate = 100\n";
+motion = \"rest-to-rest\"\n[output]\nsample_rate = 100\n";
 
 #[test]
 fn a_box_no_held_tool_motion_clears_is_passed_in_joint_space_deterministically() {

@@ -228,7 +228,7 @@ fn optimal_motion_plans_verified_and_prints_the_lower_bound() {
     assert_eq!(r.code, 0, "{}", r.stderr);
     assert!(r.stdout.contains("VERIFIED"), "{}", r.stdout);
     assert!(
-        r.stdout.contains("physical lower bound 2.2255 s"),
+        r.stdout.contains("motion optimal: total") && r.stdout.contains("lower bound 2.2255 s"),
         "{}",
         r.stdout
     );

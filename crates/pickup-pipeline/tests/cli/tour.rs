@@ -270,6 +270,15 @@ fn joined_trajectory_is_verified_at_every_sample() {
         "{header}"
     );
     let rows = parse_csv(&csv);
+    // Columns by their header names (the values exclude the time column).
+    let col = |name: &str| {
+        header
+            .split(',')
+            .position(|h| h.trim() == name)
+            .unwrap_or_else(|| panic!("no column {name} in {header}"))
+            - 1
+    };
+    let (x, leg) = (col("x_cm"), col("leg"));
     let legs = report["legs"].as_array().expect("legs").len();
     let total = f(&report["total_time"]);
     let dt = 1.0 / 1000.0;
@@ -294,14 +303,14 @@ fn joined_trajectory_is_verified_at_every_sample() {
         }
         // The tool position from the closed-form FK, and the ground.
         let p = paper_fk_cm(q);
-        for (a, b) in p.iter().zip(&v[15..18]) {
+        for (a, b) in p.iter().zip(&v[x..x + 3]) {
             assert!(
                 (a - b).abs() < 1e-4,
                 "t {t}: fk {p:?} vs csv {:?}",
-                &v[15..18]
+                &v[x..x + 3]
             );
         }
-        assert!(v[17] > 0.0, "t {t}: the tool at z = {} cm", v[17]);
+        assert!(v[x + 2] > 0.0, "t {t}: the tool at z = {} cm", v[x + 2]);
         // Continuity: no joint moves faster than its limit between samples.
         if let Some(prev) = k.checked_sub(1).map(|i| &rows[i].values) {
             for j in 0..5 {
@@ -313,11 +322,11 @@ fn joined_trajectory_is_verified_at_every_sample() {
             }
         }
         assert!(
-            v[18] >= last_leg && (v[18] as usize) < legs,
+            v[leg] >= last_leg && (v[leg] as usize) < legs,
             "t {t}: leg {}",
-            v[18]
+            v[leg]
         );
-        last_leg = v[18];
+        last_leg = v[leg];
         assert!(t <= total + dt);
     }
     assert!(
