@@ -572,19 +572,10 @@ fn execute(
             .map_err(|e| unreachable(e, &planner_run, &next))?;
         Ok((next, joints))
     };
-    let (path, joints, timing, trajectory) = time_path_within(
+    let timed = time_path_within(
         scenario, robot, spec, model, path, joints, tolerance, strict, &refine,
     )?;
-    finish_attempt(
-        scenario,
-        robot,
-        model,
-        planner_run,
-        path,
-        joints,
-        timing,
-        trajectory,
-    )
+    finish_attempt(scenario, robot, model, planner_run, timed)
 }
 
 /// Splits the polyline `items` in the middle (`mid`) of every piece `k` with `split[k]`.
@@ -750,16 +741,12 @@ fn optimal_attempt(
 }
 
 /// Verifies a timed trajectory and measures its deviation from the path: the [`Attempt`].
-#[allow(clippy::too_many_arguments)]
 fn finish_attempt(
     scenario: &Scenario,
     robot: &Robot,
     model: &ArmModel<'_>,
     planner_run: PlannerRun,
-    path: Vec<DVec3>,
-    joints: Vec<Vec<f64>>,
-    timing: PathTiming,
-    trajectory: Trajectory,
+    (path, joints, timing, trajectory): Timed,
 ) -> Result<Attempt, PipelineError> {
     let rate = scenario.output.sample_rate;
     let verification = verify(robot, &trajectory, model, rate).map_err(|e| match e {
@@ -812,19 +799,10 @@ fn execute_joints(
         });
         Ok((tool_points(robot, &next)?, next))
     };
-    let (path, joints, timing, trajectory) = time_path_within(
+    let timed = time_path_within(
         scenario, robot, spec, model, path, joints, tolerance, true, &refine,
     )?;
-    finish_attempt(
-        scenario,
-        robot,
-        model,
-        planner_run,
-        path,
-        joints,
-        timing,
-        trajectory,
-    )
+    finish_attempt(scenario, robot, model, planner_run, timed)
 }
 
 /// The tool point (m) at every configuration.
