@@ -49,7 +49,7 @@ fn toml(start: DVec3, goal: DVec3, obstacle: &str, link_radius_cm: f64, method: 
         s,
         "[units]\nlength = \"cm\"\n[robot]\npreset = \"paper-5dof\"\nlink_radius = {link_radius_cm}\n\
          [task]\nstart = {}\ngoal = {}\n{obstacle}\n[planner]\nmethod = \"{method}\"\nmode = \"spatial\"\nstep = 2\n\
-         [timing]\nmethod = \"exact\"\n[output]\nsample_rate = {SAMPLE_RATE}\n",
+         [timing]\nmethod = \"exact\"\nmotion = \"rest-to-rest\"\n[output]\nsample_rate = {SAMPLE_RATE}\n",
         cm(start),
         cm(goal)
     );
