@@ -342,7 +342,7 @@ fn plan(
     let mut scenario = load(file)?;
     if scenario.tour.is_some() && !scenario.gives("task.start") {
         return Err(Failure::input(format!(
-            "{}: a tour scenario (task.basket and [[balls]], no task.start/goal): use              `pickup tour {}`",
+            "{}: a tour scenario (task.basket and [[balls]], no task.start/goal): use `pickup tour {}`",
             file.display(),
             file.display()
         )));

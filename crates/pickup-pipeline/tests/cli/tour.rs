@@ -349,7 +349,13 @@ fn plan_on_a_tour_scenario_says_to_use_tour() {
     let file = scenario_file("tour-plan", &field(&BALLS[..1], 1));
     let r = pickup(&["plan", &file]);
     assert_eq!(r.code, 2, "{}", r.stderr);
-    assert!(r.stderr.contains("pickup tour"), "{}", r.stderr);
+    assert!(
+        r.stderr.contains(&format!(": use `pickup tour {file}`")),
+        "{}",
+        r.stderr
+    );
+    // One message in plain words: no run of spaces inside it.
+    assert!(!r.stderr.trim().contains("  "), "{}", r.stderr);
     let r = pickup(&["validate", &file]);
     assert_eq!(r.code, 0, "{}", r.stderr);
 }
