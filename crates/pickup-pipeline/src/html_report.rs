@@ -1,4 +1,4 @@
-//! `report.html` of a plan: the [`HtmlReport`] built from a [`run::Outcome`](crate::run::Outcome)
+//! `report.html` of a plan: the [`HtmlReport`] built from a [`run::Outcome`]
 //! (tables, verdict, plots, obstacles, and the arm at the trajectory's samples with its
 //! whole-arm clearance and limit ratios), rendered by [`crate::html::render`].
 //!

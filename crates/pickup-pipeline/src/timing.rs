@@ -220,9 +220,11 @@ pub enum TimingError {
     /// The GA rejected its configuration.
     #[error("GA configuration: {0}")]
     Ga(#[from] cosine_ga::GaError),
-    /// The motion is not implemented yet.
+    /// The motion needs more than [`time_path`] is given: `optimal` moves the knots under
+    /// the arm's clearance, so it is timed by [`optimal_path`] (as `run::plan` does).
     #[error(
-        "`timing.motion = \"{}\"` is not available yet; use `smooth`, `via` or `rest-to-rest`",
+        "`timing.motion = \"{}\"` needs the arm's clearance constraint: time it with \
+         `optimal_path` (`pickup plan` does), or use `smooth`, `via` or `rest-to-rest`",
         motion.name()
     )]
     MotionUnavailable {
