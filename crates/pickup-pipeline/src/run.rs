@@ -617,6 +617,7 @@ fn time_path_within(
     refine: &Refine<'_>,
 ) -> Result<Timed, PipelineError> {
     let mut timing_spec = scenario.timing.clone();
+    let mut fallback = None;
     if timing_spec.motion == Motion::Optimal {
         match optimal_attempt(scenario, robot, spec, model, &joints) {
             Ok((timing, trajectory, knots)) => {
@@ -624,22 +625,11 @@ fn time_path_within(
             }
             Err(reason) => {
                 timing_spec.motion = Motion::Smooth;
-                let (path, joints, mut timing, trajectory) = time_path_refined(
-                    scenario,
-                    robot,
-                    spec,
-                    &timing_spec,
-                    (path, joints),
-                    tolerance,
-                    strict,
-                    refine,
-                )?;
-                timing.fallback = Some(reason);
-                return Ok((path, joints, timing, trajectory));
+                fallback = Some(reason);
             }
         }
     }
-    time_path_refined(
+    let (path, joints, mut timing, trajectory) = time_path_refined(
         scenario,
         robot,
         spec,
@@ -648,7 +638,9 @@ fn time_path_within(
         tolerance,
         strict,
         refine,
-    )
+    )?;
+    timing.fallback = fallback;
+    Ok((path, joints, timing, trajectory))
 }
 
 /// The timing loop of [`time_path_within`] for a motion other than `optimal` (`timing`).
