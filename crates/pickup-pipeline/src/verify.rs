@@ -166,35 +166,28 @@ impl Verification {
     pub fn violations(&self, units: Units) -> Vec<String> {
         let f = Format::new(units);
         let mut out = Vec::new();
-        if let Some(u) = self.velocity.filter(|u| u.ratio() > 1.0 + LIMIT_SLACK) {
-            out.push(format!(
-                "joint {} velocity {} exceeds its limit {} in segment {} at t = {}",
-                u.joint + 1,
-                f.angular_velocity(u.value.abs()),
-                f.angular_velocity(u.limit),
-                u.segment + 1,
-                display::time(u.time)
-            ));
-        }
-        if let Some(u) = self.acceleration.filter(|u| u.ratio() > 1.0 + LIMIT_SLACK) {
-            out.push(format!(
-                "joint {} acceleration {} exceeds its limit {} in segment {} at t = {}",
-                u.joint + 1,
-                f.angular_acceleration(u.value.abs()),
-                f.angular_acceleration(u.limit),
-                u.segment + 1,
-                display::time(u.time)
-            ));
-        }
-        if let Some(u) = self.jerk.filter(|u| u.ratio() > 1.0 + LIMIT_SLACK) {
-            out.push(format!(
-                "joint {} jerk {} exceeds its limit {} in segment {} at t = {}",
-                u.joint + 1,
-                f.angular_jerk(u.value.abs()),
-                f.angular_jerk(u.limit),
-                u.segment + 1,
-                display::time(u.time)
-            ));
+        // Each rate limit: its name, its worst use, how its quantity prints.
+        type Quantity = fn(&Format, f64) -> String;
+        let rates: [(&str, Option<LimitUse>, Quantity); 3] = [
+            ("velocity", self.velocity, Format::angular_velocity),
+            (
+                "acceleration",
+                self.acceleration,
+                Format::angular_acceleration,
+            ),
+            ("jerk", self.jerk, Format::angular_jerk),
+        ];
+        for (name, usage, quantity) in rates {
+            if let Some(u) = usage.filter(|u| u.ratio() > 1.0 + LIMIT_SLACK) {
+                out.push(format!(
+                    "joint {} {name} {} exceeds its limit {} in segment {} at t = {}",
+                    u.joint + 1,
+                    quantity(&f, u.value.abs()),
+                    quantity(&f, u.limit),
+                    u.segment + 1,
+                    display::time(u.time)
+                ));
+            }
         }
         if let Some((j, seg, m)) = self
             .position_margin
