@@ -18,7 +18,6 @@
 //! used is `distance - c`.
 
 use std::collections::VecDeque;
-use std::time::Instant;
 
 use glam::DVec3;
 
@@ -27,7 +26,8 @@ use crate::certify::{certify_segment, edge_samples};
 use crate::error::{check_resolution, finite, non_negative, positive};
 use crate::field::{Aabb, DistanceField};
 use crate::problem::{
-    Plan, Planner, Problem, SetRef, Stats, Status, SubTargetActivation, Trap, path_length, shortcut,
+    Clock, Plan, Planner, Problem, SetRef, Stats, Status, SubTargetActivation, Trap, path_length,
+    shortcut,
 };
 
 /// Which repulsive force the walk uses.
@@ -128,9 +128,12 @@ pub struct ApfOptions {
     pub repulsion: Repulsion,
     /// Planar or spatial walk.
     pub mode: Mode,
-    /// Most steps walked.
+    /// Most steps walked: the deterministic budget that ends a walk that neither reaches the
+    /// goal nor is trapped.
     pub max_steps: usize,
-    /// Wall-clock budget, s (>= 0; infinite by default).
+    /// Wall-clock safety net, s (>= 0; infinite by default). Set it beyond what `max_steps`
+    /// takes: a run it stops (walk or shortcutting) depends on the machine's speed and says
+    /// so ([`Stats::time_limited`]).
     pub time_budget_s: f64,
     /// Spacing of the samples that certify every step against the field, m (at least
     /// [`MIN_CHECK_RESOLUTION`](crate::MIN_CHECK_RESOLUTION) and
@@ -639,20 +642,15 @@ fn out_of_trap(p: DVec3, goal: DVec3, core: DVec3, radius: f64) -> bool {
     along < 0.0 || (w - u * along).length() > radius
 }
 
-/// Elapsed seconds since `t0`.
-fn elapsed(t0: Instant) -> f64 {
-    t0.elapsed().as_secs_f64()
-}
-
 impl Planner for Apf {
     fn name(&self) -> &str {
         &self.name
     }
 
     fn plan(&self, problem: &Problem<'_>) -> Result<Plan, PlanError> {
-        let t0 = Instant::now();
-        problem.validate()?;
         let o = &self.options;
+        let clock = Clock::start(o.time_budget_s);
+        problem.validate()?;
         let scene = Scene::new(problem, o);
         let planar = scene.planar();
         let start = problem.start;
@@ -685,7 +683,7 @@ impl Planner for Apf {
                     obstacle: scene.nearest(p),
                 };
             }
-            if elapsed(t0) >= o.time_budget_s {
+            if clock.out_of_time() {
                 break Status::TimeBudgetSpent { goal_distance };
             }
             if steps >= o.max_steps {
@@ -782,7 +780,7 @@ impl Planner for Apf {
         let mut path = walk;
         if o.shortcut && status.is_reached() && path.len() > 2 {
             path = shortcut(&path, &|a, b| scene.edge_blocker(*a, *b).is_none(), &|| {
-                elapsed(t0) >= o.time_budget_s
+                clock.out_of_time()
             });
         }
         if planar && status.is_reached() {
@@ -804,8 +802,9 @@ impl Planner for Apf {
             sub_targets: subs,
             min_clearance: scene.set.min_clearance(&path, o.check_resolution),
             length: path_length(&path),
-            planning_time_s: elapsed(t0),
+            planning_time_s: clock.elapsed_s(),
             tree_nodes: 0,
+            time_limited: clock.fired(),
         };
         Ok(Plan {
             status,

@@ -16,8 +16,6 @@
 //! certified edges and, when [`RrtConnectOptions::smoothing_rounds`] asks for it, with random
 //! partial shortcuts between points along the path (seeded; deterministic).
 
-use std::time::Instant;
-
 use rand_chacha::ChaCha8Rng;
 use rand_core::SeedableRng;
 
@@ -27,7 +25,7 @@ use crate::certify::{
     certify_interval,
 };
 use crate::error::{finite, non_negative, positive};
-use crate::problem::shortcut;
+use crate::problem::{Clock, shortcut};
 use crate::rrt::unit_f64;
 
 /// A configuration space, described by the caller (object safe: the planner takes
@@ -81,9 +79,12 @@ pub const MAX_STEPS_ACROSS: f64 = 1e6;
 pub struct RrtConnectOptions {
     /// Seed of the ChaCha8 stream: same seed, same path.
     pub seed: u64,
-    /// Most iterations (random samples drawn).
+    /// Most iterations (random samples drawn): the deterministic budget that ends a search;
+    /// same seed and budget, same path on any machine.
     pub max_iterations: usize,
-    /// Wall-clock budget, s (>= 0; infinite by default, which keeps runs reproducible).
+    /// Wall-clock safety net, s (>= 0; infinite by default). Set it beyond what
+    /// `max_iterations` and `smoothing_rounds` take: a run it stops (search, shortcutting or
+    /// smoothing) depends on the machine's speed and says so ([`JointStats::time_limited`]).
     pub time_budget_s: f64,
     /// Longest extension, Euclidean in configuration coordinates (> 0, at least the box
     /// diagonal / [`MAX_STEPS_ACROSS`]); also the longest piece an edge is certified in.
@@ -167,6 +168,11 @@ pub struct JointStats {
     pub min_clearance: f64,
     /// Wall-clock planning time, s.
     pub planning_time_s: f64,
+    /// True when the wall-clock safety net ([`RrtConnectOptions::time_budget_s`]) stopped any
+    /// part of the run (the search, the shortcutting or the smoothing): the result then
+    /// depends on the machine's speed and load. False when only the deterministic budgets
+    /// (iterations, smoothing rounds) and the search itself ended it.
+    pub time_limited: bool,
 }
 
 /// The result of a joint-space run.
@@ -518,10 +524,10 @@ impl RrtConnect {
         start: &[f64],
         goal: &[f64],
     ) -> Result<JointPlan, PlanError> {
-        let t0 = Instant::now();
-        self.validate(space, start, goal)?;
         let o = &self.options;
-        let out_of_time = || t0.elapsed().as_secs_f64() >= o.time_budget_s;
+        let clock = Clock::start(o.time_budget_s);
+        self.validate(space, start, goal)?;
+        let out_of_time = || clock.out_of_time();
         let (cs, cg) = (space.clearance(start), space.clearance(goal));
         let mut stats = JointStats {
             iterations: 0,
@@ -530,6 +536,7 @@ impl RrtConnect {
             length: 0.0,
             min_clearance: f64::INFINITY,
             planning_time_s: 0.0,
+            time_limited: false,
         };
         let infeasible = if rank(cs) < o.margin {
             Some(JointStatus::StartInCollision { clearance: cs })
@@ -539,7 +546,7 @@ impl RrtConnect {
             None
         };
         if let Some(status) = infeasible {
-            stats.planning_time_s = t0.elapsed().as_secs_f64();
+            stats.planning_time_s = clock.elapsed_s();
             return Ok(JointPlan {
                 status,
                 path: Vec::new(),
@@ -585,7 +592,8 @@ impl RrtConnect {
                 .map(|w| clear_of(&w[0], &w[1]).lower_bound)
                 .fold(f64::INFINITY, f64::min),
         };
-        stats.planning_time_s = t0.elapsed().as_secs_f64();
+        stats.planning_time_s = clock.elapsed_s();
+        stats.time_limited = clock.fired();
         Ok(JointPlan {
             status,
             path,

@@ -1,5 +1,8 @@
 //! The planning interface shared by every planner: [`Problem`] in, [`Plan`] out.
 
+use std::cell::Cell;
+use std::time::Instant;
+
 use glam::DVec3;
 
 use crate::PlanError;
@@ -231,7 +234,8 @@ pub enum Status {
         /// Distance from the path's last point to the goal, m.
         goal_distance: f64,
     },
-    /// The time budget ran out before the goal.
+    /// The wall-clock safety net (`time_budget_s`) ran out before the goal: unlike every
+    /// other status, this one depends on the machine's speed.
     TimeBudgetSpent {
         /// Distance from the path's last point to the goal, m.
         goal_distance: f64,
@@ -292,6 +296,11 @@ pub struct Stats {
     pub planning_time_s: f64,
     /// RRT*: nodes in the tree (0 for APF).
     pub tree_nodes: usize,
+    /// True when the wall-clock safety net (the options' `time_budget_s`) stopped any part
+    /// of the run (the search or the shortcutting): the result then depends on the
+    /// machine's speed and load. False when only the deterministic budgets (steps,
+    /// iterations) and the search itself ended it: same input, same result on any machine.
+    pub time_limited: bool,
 }
 
 /// The result of a planning run.
@@ -345,6 +354,45 @@ pub(crate) fn sampled_minimum(
         }
     }
     best
+}
+
+/// The wall-clock safety net of one planning run: whether `budget_s` (s) has run out since
+/// the run started, remembering that it did (the run's result then depends on the machine's
+/// speed, [`Stats::time_limited`]).
+pub(crate) struct Clock {
+    t0: Instant,
+    budget_s: f64,
+    fired: Cell<bool>,
+}
+
+impl Clock {
+    /// A clock started now with a budget of `budget_s` (s; infinite: never fires).
+    pub(crate) fn start(budget_s: f64) -> Self {
+        Self {
+            t0: Instant::now(),
+            budget_s,
+            fired: Cell::new(false),
+        }
+    }
+
+    /// True (and remembered) once the budget is spent.
+    pub(crate) fn out_of_time(&self) -> bool {
+        let out = self.t0.elapsed().as_secs_f64() >= self.budget_s;
+        if out {
+            self.fired.set(true);
+        }
+        out
+    }
+
+    /// Whether the budget was ever found spent.
+    pub(crate) fn fired(&self) -> bool {
+        self.fired.get()
+    }
+
+    /// Seconds since the start.
+    pub(crate) fn elapsed_s(&self) -> f64 {
+        self.t0.elapsed().as_secs_f64()
+    }
 }
 
 /// Greedy shortcut: from each kept vertex, jump to the farthest later vertex joined by a

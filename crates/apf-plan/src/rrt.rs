@@ -6,8 +6,6 @@
 //! volume, zeta_d: the unit ball's), every edge certified against the field with the
 //! clearance, optional greedy shortcutting of the final path.
 
-use std::time::Instant;
-
 use glam::DVec3;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
@@ -16,7 +14,7 @@ use crate::Mode;
 use crate::PlanError;
 use crate::certify::certify_segment;
 use crate::error::{check_resolution, finite_point, non_negative, positive};
-use crate::problem::{Plan, Planner, Problem, Stats, Status, path_length, shortcut};
+use crate::problem::{Clock, Plan, Planner, Problem, Stats, Status, path_length, shortcut};
 
 /// An axis-aligned sampling box, world frame, m.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,9 +65,13 @@ impl Bounds {
 pub struct RrtStarOptions {
     /// Seed of the ChaCha8 stream: same seed, same path.
     pub seed: u64,
-    /// Most iterations (samples drawn).
+    /// Most iterations (samples drawn): the deterministic budget that ends a search (with
+    /// [`stop_at_first`](Self::stop_at_first)); same seed and budget, same path on any
+    /// machine.
     pub max_iterations: usize,
-    /// Wall-clock budget, s (>= 0; infinite by default, which keeps runs reproducible).
+    /// Wall-clock safety net, s (>= 0; infinite by default). Set it beyond what
+    /// `max_iterations` takes: a run it stops (search or shortcutting) depends on the
+    /// machine's speed and says so ([`Stats::time_limited`]).
     pub time_budget_s: f64,
     /// Longest new edge, m (> 0); also caps the rewiring radius.
     pub steer: f64,
@@ -239,9 +241,9 @@ impl Planner for RrtStar {
     }
 
     fn plan(&self, problem: &Problem<'_>) -> Result<Plan, PlanError> {
-        let t0 = Instant::now();
-        problem.validate()?;
         let o = &self.options;
+        let clock = Clock::start(o.time_budget_s);
+        problem.validate()?;
         let planar = o.mode == Mode::Planar;
         let (start, goal) = (problem.start, problem.goal);
         let bounds = o.bounds.unwrap_or_else(|| {
@@ -298,7 +300,7 @@ impl Planner for RrtStar {
             if (o.stop_at_first && !goal_links.is_empty()) || start == goal {
                 break;
             }
-            if t0.elapsed().as_secs_f64() >= o.time_budget_s {
+            if clock.out_of_time() {
                 out_of_time = true;
                 break;
             }
@@ -389,17 +391,16 @@ impl Planner for RrtStar {
             (status, tree.path_to(closest))
         };
         if o.shortcut && path.len() > 2 {
-            path = shortcut(&path, &|a, b| clear(*a, *b), &|| {
-                t0.elapsed().as_secs_f64() >= o.time_budget_s
-            });
+            path = shortcut(&path, &|a, b| clear(*a, *b), &|| clock.out_of_time());
         }
         let stats = Stats {
             steps: iterations,
             sub_targets: Vec::new(),
             min_clearance: set.min_clearance(&path, o.check_resolution),
             length: path_length(&path),
-            planning_time_s: t0.elapsed().as_secs_f64(),
+            planning_time_s: clock.elapsed_s(),
             tree_nodes: tree.point.len(),
+            time_limited: clock.fired(),
         };
         Ok(Plan {
             status,

@@ -32,6 +32,21 @@ pub const NOT_A_NUMBER: &str = "undefined";
 /// Text of an infinite value (with a sign when negative).
 pub const UNBOUNDED: &str = "unbounded";
 
+/// What the reports say of a planner run that the wall-clock safety net
+/// (`planner.time_limit`) stopped: every other stop is reproducible from the seed.
+pub const TIME_LIMIT_STOP: &str =
+    "stopped on the time limit (result depends on the machine's speed)";
+
+/// `report.json`'s `planner.stop_reason` of such a run (the key is absent otherwise).
+pub const TIME_LIMIT_STOP_KEY: &str = "time-limit";
+
+/// The sentence [`TIME_LIMIT_STOP`] when the wall-clock safety net stopped any part of the
+/// run (`apf_plan::Stats::time_limited`), `None` when its deterministic budgets ended it.
+#[must_use]
+pub fn stop_reason(stats: &apf_plan::Stats) -> Option<&'static str> {
+    stats.time_limited.then_some(TIME_LIMIT_STOP)
+}
+
 /// `x` with `decimals` decimals; never `-0.000`, `inf` or `NaN` (see the module docs).
 #[must_use]
 pub fn fixed(x: f64, decimals: usize) -> String {

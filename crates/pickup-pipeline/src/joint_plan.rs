@@ -146,15 +146,27 @@ fn distance(a: &[f64], b: &[f64]) -> f64 {
         .sqrt()
 }
 
+/// What [`plan_joint_space`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointSearch {
+    /// The first run that reached its goal (its path in rad, its statistics in the scaled
+    /// coordinates of [`ArmSpace`]); `None` when none did (or there was no pair).
+    pub plan: Option<JointPlan>,
+    /// True when the wall-clock safety net stopped any of the runs tried
+    /// ([`apf_plan::JointStats::time_limited`]): the result then depends on the machine's
+    /// speed.
+    pub time_limited: bool,
+}
+
 /// Plans a whole-arm motion in joint space from one of `starts` to one of `goals` (end
-/// configurations, rad; the caller's IK solutions; the path returned in rad, its statistics
-/// in the scaled coordinates of [`ArmSpace`]): the pairs nearest first, at most
+/// configurations, rad; the caller's IK solutions): the pairs nearest first, at most
 /// [`MAX_END_PAIRS`], each with [`RrtConnect`] ([`JOINT_STEP`], [`JOINT_MAX_ITERATIONS`],
 /// [`JOINT_MAX_DEPTH`], greedy and then [`JOINT_SMOOTHING_ROUNDS`] random certified
 /// shortcuts; margin [`JOINT_MARGIN`] or half the ends' clearance, beyond the requirement the
-/// clearance holds), seeded from `seed` (the pair's rank added) and bounded by
-/// `time_budget_s` per pair. Returns the first run that reaches its goal; `None` when none does (or there is
-/// no pair).
+/// clearance holds), seeded from `seed` (the pair's rank added). The iteration and smoothing
+/// budgets stop each run (deterministic); `time_budget_s` (s) per pair is only the
+/// wall-clock safety net. Returns the first run that reaches its goal, and whether the clock
+/// stopped any run.
 ///
 /// # Errors
 /// [`PlanError`] for end configurations the planner rejects (wrong length, outside the joint
@@ -165,7 +177,7 @@ pub fn plan_joint_space(
     goals: &[Vec<f64>],
     seed: u64,
     time_budget_s: f64,
-) -> Result<Option<JointPlan>, PlanError> {
+) -> Result<JointSearch, PlanError> {
     let (starts, goals): (Vec<_>, Vec<_>) = (
         starts.iter().map(|q| space.to_coordinates(q)).collect(),
         goals.iter().map(|q| space.to_coordinates(q)).collect(),
@@ -175,6 +187,7 @@ pub fn plan_joint_space(
         .flat_map(|s| goals.iter().map(move |g| (distance(s, g), s, g)))
         .collect();
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut time_limited = false;
     for (rank, (_, start, goal)) in pairs.into_iter().take(MAX_END_PAIRS).enumerate() {
         let ends = space.clearance(start).min(space.clearance(goal));
         let margin = if ends >= 0.0 {
@@ -193,10 +206,17 @@ pub fn plan_joint_space(
             smoothing_rounds: JOINT_SMOOTHING_ROUNDS,
         })?;
         let mut plan = planner.plan(space, start, goal)?;
+        time_limited |= plan.stats.time_limited;
         if plan.status.is_reached() {
             plan.path = plan.path.iter().map(|u| space.to_angles(u)).collect();
-            return Ok(Some(plan));
+            return Ok(JointSearch {
+                plan: Some(plan),
+                time_limited,
+            });
         }
     }
-    Ok(None)
+    Ok(JointSearch {
+        plan: None,
+        time_limited,
+    })
 }

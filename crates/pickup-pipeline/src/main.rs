@@ -789,14 +789,19 @@ fn compare(file: &Path, json: bool) -> Result<(), Failure> {
         let planners: Vec<_> = rows
             .iter()
             .map(|r| {
-                json!({
+                let mut row = json!({
                     "method": r.method.name(),
                     "status": r.plan.status.label(),
                     "path": r.plan.path.iter().map(|&p| f.point_number(p)).collect::<Vec<_>>(),
                     "length": f.length_number(r.plan.stats.length),
                     "min_clearance": f.length_number(r.min_clearance),
                     "planning_time_s": display::time_number(r.plan.stats.planning_time_s),
-                })
+                });
+                // Present only when the clock stopped the run (as report.json's).
+                if display::stop_reason(&r.plan.stats).is_some() {
+                    row["stop_reason"] = display::TIME_LIMIT_STOP_KEY.into();
+                }
+                row
             })
             .collect();
         emit(&format!(
@@ -832,6 +837,9 @@ fn compare(file: &Path, json: bool) -> Result<(), Failure> {
                 clearance,
                 display::fixed(r.plan.stats.planning_time_s * 1e3, 3)
             );
+            if let Some(reason) = display::stop_reason(&r.plan.stats) {
+                t += &format!("{:<14} {reason}\n", "");
+            }
         }
         emit(&t)
     }

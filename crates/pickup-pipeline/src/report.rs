@@ -230,6 +230,13 @@ pub struct JsonPlanner {
     pub min_clearance: f64,
     /// Planning wall time (s).
     pub planning_time_s: f64,
+    /// Why the planning stopped, when it is not reproducible: `time-limit` when the
+    /// wall-clock safety net (`planner.time_limit`) stopped a planner run, so that the result
+    /// depends on the machine's speed ([`display::TIME_LIMIT_STOP`]). Absent when only the
+    /// deterministic budgets and the searches themselves ended the runs (same seed, same
+    /// result on any machine).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stop_reason: Option<String>,
 }
 
 /// One segment of the JSON report.
@@ -355,6 +362,8 @@ fn planner_json(s: &Scenario, run: &PlannerRun) -> JsonPlanner {
         length: f.length_number(run.plan.stats.length),
         min_clearance: f.length_number(run.min_clearance),
         planning_time_s: display::time_number(run.plan.stats.planning_time_s),
+        stop_reason: display::stop_reason(&run.plan.stats)
+            .map(|_| display::TIME_LIMIT_STOP_KEY.to_string()),
     }
 }
 
@@ -753,6 +762,7 @@ pub fn failed_json(s: &Scenario, e: &PipelineError) -> Option<JsonFailedPlan> {
             steps,
             stop,
             goal_distance,
+            run,
             ..
         } => {
             let obstacle = match *status {
@@ -766,11 +776,13 @@ pub fn failed_json(s: &Scenario, e: &PipelineError) -> Option<JsonFailedPlan> {
                     kind: "planner-not-reached".into(),
                     message: format!(
                         "the {} planner did not reach the goal: {} after {steps} steps at {}, \
-                         {} from the goal",
+                         {} from the goal{}",
                         s.planner.method.name(),
                         status.label(),
                         f.point(*stop),
                         f.length(*goal_distance),
+                        display::stop_reason(&run.plan.stats)
+                            .map_or(String::new(), |r| format!("; {r}")),
                     ),
                     obstacle,
                     obstacle_key: obstacle.map(|i| format!("obstacles[{i}]")),

@@ -6,6 +6,8 @@ use apf_plan::{
     Problem as PlanProblem, RrtStar, RrtStarOptions, Sphere,
 };
 use dh_kin::{Branch, Elbow, PitchYawArm, PitchYawTarget, Shoulder};
+use std::cell::Cell;
+
 use glam::DVec3;
 use quintic::Trajectory;
 
@@ -42,8 +44,9 @@ pub enum PipelineError {
     /// The planner did not reach the goal: where it stopped and why.
     #[error(
         "the {} planner did not reach the goal: {} after {steps} steps at ({:.6}, {:.6}, \
-         {:.6}) m, {goal_distance:.6} m from the goal",
-        .method.name(), .status.label(), .stop.x, .stop.y, .stop.z
+         {:.6}) m, {goal_distance:.6} m from the goal{}",
+        .method.name(), .status.label(), .stop.x, .stop.y, .stop.z,
+        crate::display::stop_reason(&.run.plan.stats).map_or(String::new(), |r| format!("; {r}"))
     )]
     NotReached {
         /// Planner method.
@@ -879,19 +882,22 @@ fn end_configurations(
 
 /// The joint-space route ([`crate::joint_plan`]): an RRT-Connect run over the whole arm's
 /// configurations between the allowed end configurations, executed and verified; `None` when
-/// no run reaches the goal.
+/// no run reaches the goal. `time_limited` is set when the wall-clock safety net stopped a run.
 fn plan_joint_route(
     scenario: &Scenario,
     robot: &Robot,
     spec: &crate::scenario::RobotSpec,
     model: &ArmModel<'_>,
     tolerance: f64,
+    time_limited: &Cell<bool>,
 ) -> Result<Option<Attempt>, PipelineError> {
     let space = ArmSpace::new(model);
     let starts = end_configurations(scenario, robot, &space, scenario.task.start);
     let goals = end_configurations(scenario, robot, &space, scenario.task.goal);
     let rrt = &scenario.planner.rrt;
-    let Some(plan) = plan_joint_space(&space, &starts, &goals, rrt.seed, rrt.time_budget_s)? else {
+    let search = plan_joint_space(&space, &starts, &goals, rrt.seed, rrt.time_budget_s)?;
+    time_limited.set(time_limited.get() | search.time_limited);
+    let Some(plan) = search.plan else {
         return Ok(None);
     };
     let path = tool_points(robot, &plan.path)?;
@@ -907,6 +913,7 @@ fn plan_joint_route(
                 length: apf_plan::path_length(&path),
                 planning_time_s: plan.stats.planning_time_s,
                 tree_nodes: plan.stats.start_tree_nodes + plan.stats.goal_tree_nodes,
+                time_limited: plan.stats.time_limited,
             },
             path,
         },
@@ -1297,10 +1304,16 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
             diagnostics: problems,
         }));
     }
-    let finish = |a: Attempt, planner_used: PlannerUsed| Outcome {
+    // Set when the wall-clock safety net stopped any planner run of this leg: the outcome
+    // then depends on the machine's speed (reported as the winning run's `time_limited`).
+    let clock_fired = Cell::new(false);
+    let finish = |mut a: Attempt, planner_used: PlannerUsed| Outcome {
         scenario: scenario.clone(),
         robot: robot.clone(),
-        planner: a.planner,
+        planner: {
+            a.planner.plan.stats.time_limited |= clock_fired.get();
+            a.planner
+        },
         path: a.path,
         joints: a.joints,
         timing: a.timing,
@@ -1340,6 +1353,7 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
         }
     }
     let planner_run = run_planner_among(&raised, scenario.planner.method, &refs)?;
+    clock_fired.set(planner_run.plan.stats.time_limited);
     if !planner_run.plan.status.is_reached() {
         let stop = planner_run
             .plan
@@ -1397,6 +1411,7 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
                     break;
                 };
                 tool_space_ran = true;
+                clock_fired.set(clock_fired.get() | run.plan.stats.time_limited);
                 if !run.plan.status.is_reached() {
                     continue;
                 }
@@ -1436,7 +1451,9 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
             None => collided || ik_failed,
         };
     if joint_route {
-        if let Ok(Some(a)) = plan_joint_route(scenario, &robot, spec, &model, tolerance) {
+        if let Ok(Some(a)) =
+            plan_joint_route(scenario, &robot, spec, &model, tolerance, &clock_fired)
+        {
             if a.verified() {
                 return Ok(finish(a, PlannerUsed::JointSpace));
             }

@@ -145,9 +145,18 @@ pub fn motion_line(o: &Outcome) -> String {
     }
 }
 
-/// The planner's line: method, status, steps, length and the path's clearance.
+/// The planner's line: method, status, steps, length and the path's clearance; and
+/// [`display::TIME_LIMIT_STOP`] when the wall-clock safety net stopped a planner run.
 #[must_use]
 pub fn planner_line(o: &Outcome) -> String {
+    let line = planner_words(o);
+    match display::stop_reason(&o.planner.plan.stats) {
+        Some(reason) => format!("{line}; {reason}"),
+        None => line,
+    }
+}
+
+fn planner_words(o: &Outcome) -> String {
     let f = Format::new(o.scenario.units);
     let no_obstacle = o.scenario.obstacles.is_empty();
     match o.planner_used {

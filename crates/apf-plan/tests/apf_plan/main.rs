@@ -3,6 +3,7 @@
 
 mod certify;
 mod conformance;
+mod determinism;
 mod fields;
 mod forces;
 mod hardening;

@@ -71,10 +71,14 @@ pub mod bounds {
 
 /// Seed of the GA and of RRT* when the file gives none (the schema's, not a leaf crate's).
 const DEFAULT_SEED: u64 = 1;
-/// RRT* iteration budget when the file gives none.
+/// RRT* iteration budget when the file gives none: the deterministic bound that ends an
+/// RRT* search (same seed, same path on any machine).
 const DEFAULT_RRT_ITERATIONS: usize = 5000;
-/// Wall-clock budget of a planner when the file gives none (s).
-const DEFAULT_TIME_LIMIT_S: f64 = 10.0;
+/// Wall-clock safety net of every planner run when the file gives none (s): far beyond what
+/// the deterministic budgets (steps, iterations) take on the project's scenarios, so that it
+/// fires only on pathological input; a run it stops is reported as depending on the
+/// machine's speed (`apf_plan::Stats::time_limited`).
+pub const DEFAULT_TIME_LIMIT_S: f64 = 60.0;
 /// The paper's baseline duration of a segment (docs/PAPER.md §6: 18 s for 9 segments).
 const DEFAULT_BASELINE_SEGMENT_S: f64 = 2.0;
 /// Trajectory sampling rate when the file gives none (Hz).

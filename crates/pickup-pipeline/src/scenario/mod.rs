@@ -8,7 +8,7 @@
 mod load;
 mod model;
 
-pub use load::{bounds, load, parse};
+pub use load::{DEFAULT_TIME_LIMIT_S, bounds, load, parse};
 pub use model::*;
 
 #[cfg(test)]

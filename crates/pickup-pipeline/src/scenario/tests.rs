@@ -58,7 +58,7 @@ fn defaults_are_the_papers() {
     assert_eq!(
         s.planner.improved,
         ApfOptions {
-            time_budget_s: 10.0,
+            time_budget_s: 60.0, // the documented safety net (scenarios/README.md)
             ..ApfOptions::improved()
         }
     );

@@ -235,6 +235,10 @@ pub struct TourOutcome {
     pub converged: bool,
     /// Legs planned for real.
     pub legs_planned: usize,
+    /// True when the wall-clock safety net (`planner.time_limit`) stopped a planner run of
+    /// any leg planned (its time then fed the ordering): the tour depends on the machine's
+    /// speed (`apf_plan::Stats::time_limited`).
+    pub time_limited: bool,
     /// Legs the ordering could use (every pair of places).
     pub pairs: usize,
     /// The real time (s) of every leg planned (file ball indices), `+inf` for a leg that
@@ -794,6 +798,10 @@ fn plan_with(
             })
             .collect(),
         legs_planned: lazy.planned.len(),
+        time_limited: lazy
+            .planned
+            .values()
+            .any(|p| p.as_ref().is_ok_and(|o| o.planner.plan.stats.time_limited)),
         rounds: lazy.rounds,
         scenario: base.clone(),
         robot: robot.clone(),

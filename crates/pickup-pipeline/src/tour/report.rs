@@ -111,6 +111,11 @@ pub struct JsonTour {
     pub legs_planned: usize,
     /// Legs the ordering could use.
     pub pairs: usize,
+    /// `time-limit` when the wall-clock safety net (`planner.time_limit`) stopped a planner
+    /// run of a leg planned, so that the tour depends on the machine's speed
+    /// ([`crate::display::TIME_LIMIT_STOP`]); absent otherwise (same file, same tour).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stop_reason: Option<String>,
     /// Verification of the joined trajectory (every sample, the whole arm).
     pub verification: JsonVerification,
 }
@@ -206,6 +211,9 @@ pub fn json(o: &TourOutcome) -> JsonTour {
         converged: o.converged,
         legs_planned: o.legs_planned,
         pairs: o.pairs,
+        stop_reason: o
+            .time_limited
+            .then(|| crate::display::TIME_LIMIT_STOP_KEY.to_string()),
         verification: joined.verification,
     }
 }
@@ -263,6 +271,9 @@ pub fn text(o: &TourOutcome) -> String {
             " (not converged: the last round's tour)"
         }
     );
+    if j.stop_reason.is_some() {
+        let _ = writeln!(t, "a leg's planning {}", crate::display::TIME_LIMIT_STOP);
+    }
     if let Some(n) = &j.nearest {
         let _ = writeln!(
             t,

@@ -7,6 +7,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod commands;
+mod determinism;
 mod errors;
 mod golden;
 mod loader;

@@ -337,11 +337,16 @@ fn joined_trajectory_is_verified_at_every_sample() {
 }
 
 #[test]
-fn threads_one_and_two_give_the_same_report() {
+fn threads_one_and_two_and_a_second_run_give_the_same_report() {
     let text = field(&BALLS[..4], 2);
     let one = tour_json("tour-t1", &text, &["--threads", "1"]);
     let two = tour_json("tour-t2", &text, &["--threads", "2"]);
     assert_eq!(one, two);
+    // A second run (another process, another moment's load): the same report, and no leg's
+    // planning was stopped by the clock (the deterministic budgets ended every search).
+    let again = tour_json("tour-t2-again", &text, &["--threads", "2"]);
+    assert_eq!(two, again);
+    assert!(one.get("stop_reason").is_none(), "{one:#}");
 }
 
 #[test]
