@@ -30,7 +30,9 @@ pub const JOINT_STEP: f64 = 0.04;
 /// (almost) nothing, such as a tool roll, still counts in the search's metric.
 pub const MIN_JOINT_SCALE: f64 = 0.05;
 
-/// Most iterations of one joint-space search (one pair of end configurations).
+/// Most iterations of one joint-space search (one pair of end configurations): the
+/// deterministic budget that ends it (`planner.time_limit` is only the safety net;
+/// docs/BENCHMARKS.md, "Deterministic budgets").
 pub const JOINT_MAX_ITERATIONS: usize = 3000;
 
 /// Most halvings of an inconclusive joint-space edge piece: a piece of [`JOINT_STEP`] is
