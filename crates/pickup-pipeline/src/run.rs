@@ -1,13 +1,13 @@
 //! The pipeline: scenario → path → joint angles → segment times → quintic trajectory →
 //! verification.
 
+use std::cell::Cell;
+
 use apf_plan::{
     Apf, ConfigSpace, Cuboid, Cylinder, DistanceField, Mode, Plan, PlanError, Planner,
     Problem as PlanProblem, RrtStar, RrtStarOptions, Sphere,
 };
 use dh_kin::{Branch, Elbow, PitchYawArm, PitchYawTarget, Shoulder};
-use std::cell::Cell;
-
 use glam::DVec3;
 use quintic::Trajectory;
 

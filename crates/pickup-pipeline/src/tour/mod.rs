@@ -338,7 +338,9 @@ fn place(
 
 /// Plans the leg between two places with the tour's scenario; a motion that does not
 /// verify is a failure (with its violations).
-fn plan_one(base: &Scenario, a: DVec3, b: DVec3, height: f64) -> Planned {
+/// Plans one leg, and whether the wall-clock safety net stopped any of its planner runs
+/// (whatever the leg's result: a leg the clock failed changes the ordering too).
+fn plan_one(base: &Scenario, a: DVec3, b: DVec3, height: f64) -> (Planned, bool) {
     let mut s = base.clone();
     s.task.start = a;
     s.task.goal = b;
@@ -349,14 +351,21 @@ fn plan_one(base: &Scenario, a: DVec3, b: DVec3, height: f64) -> Planned {
         lift: height,
         descent: height,
     };
-    match run::plan_leg(&s, v) {
+    let result = run::plan_leg(&s, v);
+    let clocked = match &result {
+        Ok(o) => o.planner.plan.stats.time_limited,
+        Err(run::PipelineError::NotReached { run, .. }) => run.plan.stats.time_limited,
+        Err(_) => false,
+    };
+    let planned = match result {
         Ok(o) if o.verified() => Ok(Arc::new(o)),
         Ok(o) => Err(format!(
             "its motion fails verification: {}",
             o.verification.violations(s.units).join("; ")
         )),
         Err(e) => Err(e.to_string()),
-    }
+    };
+    (planned, clocked)
 }
 
 /// The legs of a tour of local ball indices, as `(from, to)`.
@@ -387,6 +396,8 @@ struct Lazy<'a> {
     balls: Vec<Option<Place>>,
     /// Every leg planned (file ball indices).
     planned: BTreeMap<(Node, Node), Planned>,
+    /// Whether the wall-clock safety net stopped a planner run of any leg planned.
+    time_limited: bool,
     rounds: usize,
 }
 
@@ -478,7 +489,7 @@ impl Lazy<'_> {
             .collect::<std::collections::BTreeSet<_>>()
             .into_iter()
             .collect();
-        let results: Vec<Planned> = todo
+        let results: Vec<(Planned, bool)> = todo
             .par_iter()
             .map(|&(a, b)| {
                 plan_one(
@@ -489,7 +500,9 @@ impl Lazy<'_> {
                 )
             })
             .collect();
-        self.planned.extend(todo.into_iter().zip(results));
+        self.time_limited |= results.iter().any(|r| r.1);
+        self.planned
+            .extend(todo.into_iter().zip(results.into_iter().map(|r| r.0)));
     }
 
     /// Orders `kept` (file indices) lazily with `order`.
@@ -685,6 +698,7 @@ pub fn bound_costs(
             basket: places.basket,
             balls: places.balls,
             planned: BTreeMap::new(),
+            time_limited: false,
             rounds: 0,
         };
         let kept: Vec<usize> = (0..spec.balls.len())
@@ -727,6 +741,7 @@ fn plan_with(
         basket,
         balls,
         planned: BTreeMap::new(),
+        time_limited: false,
         rounds: 0,
     };
     let mut kept: Vec<usize> = (0..spec.balls.len())
@@ -798,10 +813,7 @@ fn plan_with(
             })
             .collect(),
         legs_planned: lazy.planned.len(),
-        time_limited: lazy
-            .planned
-            .values()
-            .any(|p| p.as_ref().is_ok_and(|o| o.planner.plan.stats.time_limited)),
+        time_limited: lazy.time_limited,
         rounds: lazy.rounds,
         scenario: base.clone(),
         robot: robot.clone(),

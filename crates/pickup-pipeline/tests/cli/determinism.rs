@@ -113,3 +113,61 @@ fn a_plan_the_time_limit_stops_says_it_depends_on_the_machine() {
     assert_eq!(r.code, 0, "{}", r.stderr);
     assert_eq!(r.stdout.matches(STOP_SENTENCE).count(), 3, "{}", r.stdout);
 }
+
+/// An arm study scene (`benches/examples/arm_scenes`, seed 19): a box at the upper arm's
+/// height that the tool-only path's motion hits; the whole-arm APF does not verify, so the
+/// whole-arm RRT* fallback plans the motion.
+const ARM_SCENE: &str = r#"name = "arm-scene-19"
+[units]
+length = "cm"
+[robot]
+preset = "paper-5dof"
+link_radius = 1
+[task]
+start = [37.2050, 21.1412, 2.9137]
+goal = [36.9439, -13.7542, 7.9244]
+branch = "elbow-up"
+[[obstacles]]
+shape = "box"
+center = [21.6438, 0.1748, 33.3439]
+half_extents = [3.7124, 3.0067, 4.5436]
+[planner]
+method = "improved-apf"
+mode = "spatial"
+step = 2
+[timing]
+method = "exact"
+motion = "rest-to-rest"
+[output]
+sample_rate = 100
+"#;
+
+#[test]
+fn a_whole_arm_rrt_star_motion_is_the_same_for_any_unreached_time_limit() {
+    let default = scenario_file("det-arm-default", ARM_SCENE);
+    let reference = json_of(&["plan", &default, "--json"]);
+    assert_eq!(reference["status"], "verified", "{reference:#}");
+    assert_eq!(
+        reference["planner_used"], "rrt-star (whole arm, tool space)",
+        "{reference:#}"
+    );
+    assert!(no_stop_reason(&reference), "{reference:#}");
+    for limit in ["3600", "59.5"] {
+        let text = ARM_SCENE.replacen(
+            "[planner]\n",
+            &format!("[planner]\ntime_limit = {limit}\n"),
+            1,
+        );
+        let file = scenario_file(&format!("det-arm-{limit}"), &text);
+        assert_eq!(
+            reference,
+            json_of(&["plan", &file, "--json"]),
+            "time_limit = {limit}"
+        );
+    }
+    assert_eq!(
+        reference,
+        json_of(&["plan", &default, "--json"]),
+        "a second run"
+    );
+}
