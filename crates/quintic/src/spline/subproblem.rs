@@ -1,11 +1,22 @@
 //! One convex subproblem of the sequential convex programme: the limit constraints
 //! linearised at the current spline, a box trust region, solved by `clarabel`.
 //!
-//! Variables (scaled so that every one is O(1)): per piece `i` the relative duration change
-//! `u_i = Δh_i / h_i`; per interior knot `k` and joint `j` the velocity change
-//! `w_kj = Δv_kj / vmax_j` and the acceleration change `z_kj = Δa_kj / amax_j`. The
-//! objective is the linearised relative change of the total time, `Σ h_i u_i / T`, plus a
-//! small proximal term `PROXIMAL_WEIGHT / (2 m) |y|²` that makes the solution unique. Every
+//! Variables (scaled so that every one is O(1)): per piece `i` the relative change of its
+//! rate `w_i = Δ(1/h_i) / (1/h_i)`, so that the new duration is `h_i / (1 + w_i)` (fixed
+//! knots; with free knots the relative duration change `u_i = Δh_i / h_i`, `h_i (1 + u_i)`);
+//! per interior knot `k` and joint `j` the velocity change `Δv_kj / vmax_j` and the
+//! acceleration change `Δa_kj / amax_j`. The objective is the relative change of the total
+//! time to second order (fixed knots: `Σ h_i (-w_i + w_i²) / T`, the expansion of
+//! `Σ h_i / (1 + w_i)`; free knots: the linear `Σ h_i u_i / T`), plus a small proximal term
+//! `PROXIMAL_WEIGHT / (2 m) |y|²` that makes the solution unique.
+//!
+//! Why rates: the dominant terms of a piece's velocity, acceleration and jerk are
+//! `d Bd⁽ⁿ⁾(s) h⁻ⁿ`, which are `d Bd⁽ⁿ⁾ σⁿ` in the rate `σ = 1 / h`: linear for the
+//! velocity, with a third of the curvature (relative to the value) for the acceleration and
+//! half for the jerk. The linearisation is the same at the current point (`w = -u` to first
+//! order); the step lands where the model is closer to the truth. Measured on experiment 2
+//! (fixed knots): 18 → 11 subproblems and 87 → 53 QP solves (jerk limit: 26 → 17, 116 → 73)
+//! for the same optimum (3.4084 s, 3.6403 s). Every
 //! row is one collocation constraint `±(g + ∇g · S y) <= L`, divided by the limit `L`; a row
 //! that cannot become active anywhere in the box (`±g + ρ Σ |∇g S| < L`) is left out, which
 //! does not change the subproblem. Knot velocities and accelerations are bounded exactly by
@@ -86,6 +97,33 @@ impl Layout {
         ]
     }
 
+    /// Whether the duration variables are relative changes of the rates `1 / h`
+    /// (`h' = h / (1 + w)`) instead of the durations (`h' = h (1 + u)`).
+    pub(crate) fn rate_durations(&self) -> bool {
+        !self.free_positions
+    }
+
+    /// The duration after a step `y` of its variable.
+    pub(crate) fn new_duration(&self, h: f64, y: f64) -> f64 {
+        let next = if self.rate_durations() {
+            h / (1.0 + y)
+        } else {
+            h * (1.0 + y)
+        };
+        next.max(MIN_DURATION)
+    }
+
+    /// The relative decrease of the total time of a step `y` from durations `h`.
+    pub(crate) fn predicted_decrease(&self, h: &[f64], y: &[f64]) -> f64 {
+        let total: f64 = h.iter().sum();
+        let next: f64 = h
+            .iter()
+            .zip(y)
+            .map(|(&hi, &yi)| self.new_duration(hi, yi))
+            .sum();
+        (total - next) / total
+    }
+
     /// Index of the velocity variable of knot `k`, joint `j` (none at the two ends).
     pub(crate) fn velocity(&self, k: usize, j: usize) -> Option<usize> {
         (k > 0 && k < self.m).then(|| self.m + (k - 1) * self.dof + j)
@@ -158,8 +196,9 @@ pub(crate) fn solve_counted(
     let mut scale = vec![0.0; n];
     let mut lower = vec![0.0; n];
     let mut upper = vec![0.0; n];
+    let rate = layout.rate_durations();
     for (i, &h) in it.h.iter().enumerate() {
-        scale[i] = h;
+        scale[i] = if rate { -h } else { h };
         lower[i] = -rho.min(MAX_SHRINK);
         upper[i] = rho;
     }
@@ -264,7 +303,15 @@ pub(crate) fn solve_counted(
         q[i] = h / total;
     }
     let mu = PROXIMAL_WEIGHT / layout.m as f64;
-    let p = CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), vec![mu; n]);
+    let mut diag = vec![mu; n];
+    if rate {
+        // Σ h / (1 + w) = Σ h (1 - w + w² - ...): the exact second-order objective.
+        for (i, &h) in it.h.iter().enumerate() {
+            q[i] = -h / total;
+            diag[i] += 2.0 * h / total;
+        }
+    }
+    let p = CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), diag);
     let mut best: Option<Vec<f64>> = None;
     let mut first: Option<Vec<f64>> = None;
     for round in 0..=options.max_cut_rounds {
@@ -321,7 +368,7 @@ pub(crate) fn solve_counted(
         // Fixed knots: stop correcting once the time scaling that certifies the trial
         // would give back less than `CORRECTION_ENOUGH` of the predicted decrease.
         if free.is_none() {
-            let predicted = -q.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+            let predicted = layout.predicted_decrease(&it.h, y);
             if trial
                 .required_scale(limits)
                 .is_ok_and(|lambda| lambda <= 1.0 + CORRECTION_ENOUGH * predicted)
@@ -358,7 +405,7 @@ pub(crate) fn solve_counted(
     }
     let last = best?;
     let first = first?;
-    let predicted = -q.iter().zip(&first).map(|(a, b)| a * b).sum::<f64>();
+    let predicted = layout.predicted_decrease(&it.h, &first);
     let mut candidates = vec![last];
     if candidates[0] != first {
         candidates.push(first);
@@ -380,7 +427,7 @@ pub(crate) fn apply(
 ) -> Iterate {
     let mut next = it.clone();
     for (i, h) in next.h.iter_mut().enumerate() {
-        *h = (*h * (1.0 + y[i])).max(MIN_DURATION);
+        *h = layout.new_duration(*h, y[i]);
     }
     for k in 1..layout.m {
         for (j, l) in limits.iter().enumerate() {
