@@ -45,9 +45,12 @@ const CUT_TOLERANCE: f64 = 1e-7;
 const CLEARANCE_PUSH: f64 = 0.5;
 
 /// Relative accuracy asked of clarabel (gap and feasibility) for fixed knots; the
-/// certificate does not depend on it, only the quality of a step does. On experiment 2,
-/// 1e-5 needs about 20 % fewer interior-point iterations than 1e-7 for the same total.
-const SOLVER_TOLERANCE: f64 = 1e-5;
+/// certificate does not depend on it, only the quality of a step does. Measured
+/// (callgrind, experiment 2 with and without the jerk limit, rate variables): 1e-5 2.59 G
+/// instructions, 1e-4 2.45 G, 1e-3 1.96 G, 1e-2 1.47 G; the totals agree to 1e-4 s down
+/// to 1e-3 (3.4085 s, 3.6402 s) and lose 1e-3 s at 1e-2. On the synthetic sweeps of 25 and
+/// 50 waypoints 1e-3 takes 35-25 % fewer interior-point iterations than 1e-5 as well.
+const SOLVER_TOLERANCE: f64 = 1e-3;
 
 /// Relative accuracy asked of clarabel for free knots (the clearance rows).
 const FREE_SOLVER_TOLERANCE: f64 = 1e-7;
