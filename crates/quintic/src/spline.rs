@@ -18,11 +18,18 @@
 //!
 //! # The method: sequential convex programming with an exact certificate
 //!
-//! 1. **Seed.** Two feasible starts, the better one wins: rest-to-rest (closed-form
+//! 1. **Seed.** Three feasible starts, the best one wins: rest-to-rest (closed-form
 //!    shortest durations of [`crate::rest_to_rest::min_common_duration`], zero velocities
-//!    and accelerations), and the via-point heuristic (velocities of
+//!    and accelerations); the via-point heuristic (velocities of
 //!    [`crate::via_point_velocities`] for those durations, zero accelerations) made feasible
-//!    by uniform time scaling. The result is never slower than the seed.
+//!    by uniform time scaling; and a **time allocation** from those durations: a fixed
+//!    number of rounds (`ALLOCATION_ROUNDS`) that set the knot velocities by the via-point
+//!    heuristic and the knot accelerations to the second differences of the slopes for the
+//!    current durations, then multiply every piece's duration by the square root
+//!    (`ALLOCATION_DAMPING`) of its own exact time scale, then uniform time scaling. On
+//!    experiment 2 the time allocation starts at 4.645 s (the via heuristic 7.386 s, the
+//!    optimum 3.4085 s) and saves a quarter of the QP solves (43 → 32; 71 → 57 with the
+//!    jerk limit). The result is never slower than the seed.
 //! 2. **Time scaling restores feasibility exactly.** Replacing `h` by `λ h`, `v` by `v / λ`
 //!    and `a` by `a / λ²` traces the same path `λ` times slower: every velocity scales by
 //!    `1/λ`, acceleration by `1/λ²`, jerk by `1/λ³`. From the exact extrema of every piece
@@ -133,6 +140,15 @@ const MAX_TRUST_RADIUS: f64 = 1.0;
 /// When rounding leaves a time-scaled candidate a hair over a limit, the scale grows by
 /// this relative amount (doubling each round) before the candidate is checked again.
 const SCALE_NUDGE: f64 = 1e-14;
+
+/// Rounds of the time-allocation seed ([`SeedKind::TimeAllocation`]); each costs one
+/// exact extrema evaluation of every piece.
+const ALLOCATION_ROUNDS: usize = 20;
+
+/// Exponent with which a round of the time-allocation seed applies a piece's own time
+/// scale to its duration (1 would overshoot: the knot states follow the durations, and on
+/// experiment 2 the undamped rounds oscillate between 7.8 s and 17 s).
+const ALLOCATION_DAMPING: f64 = 0.5;
 
 /// Rounds of [`SCALE_NUDGE`] before a candidate is given up.
 const MAX_SCALE_ROUNDS: usize = 16;
@@ -250,6 +266,10 @@ pub enum SeedKind {
     RestToRest,
     /// The via-point velocity heuristic, zero accelerations, uniformly time-scaled.
     ViaHeuristic,
+    /// Time allocation: every piece's duration repeatedly scaled to that piece's own
+    /// limits, with the via-point velocities and the slopes' second differences as knot
+    /// states, then uniformly time-scaled.
+    TimeAllocation,
     /// The fixed-knot optimum of [`smooth`] (free-knot optimisation only).
     FixedKnots,
     /// The straight joint line from the first to the last waypoint, bent clear of the
@@ -444,15 +464,22 @@ impl Iterate {
     fn required_scale(&self, limits: &[Limits]) -> Result<f64, QuinticError> {
         let mut lambda = 0.0_f64;
         for i in 0..self.h.len() {
-            for (j, l) in limits.iter().enumerate() {
-                let q = self.quintic(i, j)?;
-                let p = q.peaks();
-                lambda = lambda
-                    .max(p.velocity.magnitude() / l.velocity)
-                    .max((p.acceleration.magnitude() / l.acceleration).sqrt());
-                if let Some(jerk) = l.jerk {
-                    lambda = lambda.max((p.jerk.magnitude() / jerk).cbrt());
-                }
+            lambda = lambda.max(self.piece_scale(i, limits)?);
+        }
+        Ok(lambda)
+    }
+
+    /// The smallest time scale of piece `i` alone (all joints) that brings its limit
+    /// ratios to `<= 1`, from its exact extrema.
+    fn piece_scale(&self, i: usize, limits: &[Limits]) -> Result<f64, QuinticError> {
+        let mut lambda = 0.0_f64;
+        for (j, l) in limits.iter().enumerate() {
+            let p = self.quintic(i, j)?.peaks();
+            lambda = lambda
+                .max(p.velocity.magnitude() / l.velocity)
+                .max((p.acceleration.magnitude() / l.acceleration).sqrt());
+            if let Some(jerk) = l.jerk {
+                lambda = lambda.max((p.jerk.magnitude() / jerk).cbrt());
             }
         }
         Ok(lambda)
@@ -608,7 +635,43 @@ fn seed(
             best = (via, SeedKind::ViaHeuristic);
         }
     }
+    if m > 1
+        && let Some(alloc) = allocation_seed(&best.0, distinct, limits)
+        && alloc.total() < best.0.total()
+    {
+        best = (alloc, SeedKind::TimeAllocation);
+    }
     Ok((best.0, best.1, r2r_total))
+}
+
+/// The time-allocation seed (see the module documentation), from the durations of
+/// `start`: [`ALLOCATION_ROUNDS`] rounds of heuristic knot states for the current durations
+/// and every piece's duration multiplied by its own time scale to the power
+/// [`ALLOCATION_DAMPING`], then certified by uniform time scaling. `None` when a round
+/// meets a non-finite scale or the result cannot be certified.
+fn allocation_seed(start: &Iterate, distinct: &[Vec<f64>], limits: &[Limits]) -> Option<Iterate> {
+    let mut it = start.clone();
+    let (m, dof) = (it.h.len(), it.dof);
+    for _ in 0..ALLOCATION_ROUNDS {
+        let v = via_point_velocities(distinct, &it.h).ok()?;
+        it.v = v.into_iter().flatten().collect();
+        for k in 1..m {
+            let mean = 0.5 * (it.h[k - 1] + it.h[k]);
+            for j in 0..dof {
+                let before = it.displacement[(k - 1) * dof + j] / it.h[k - 1];
+                let after = it.displacement[k * dof + j] / it.h[k];
+                it.a[k * dof + j] = (after - before) / mean;
+            }
+        }
+        for i in 0..m {
+            let lambda = it.piece_scale(i, limits).ok()?;
+            if !(lambda.is_finite() && lambda > 0.0) {
+                return None;
+            }
+            it.h[i] = (it.h[i] * lambda.powf(ALLOCATION_DAMPING)).clamp(MIN_DURATION, MAX_DURATION);
+        }
+    }
+    it.certified(limits)
 }
 
 /// Whether the certified totals after each subproblem (`history`, the seed's first)

@@ -5,7 +5,7 @@
 
 use proptest::prelude::*;
 use quintic::{
-    DurationSearch, Limits, QuinticError, Spline, SplineOptions, State, StopReason,
+    DurationSearch, Limits, QuinticError, SeedKind, Spline, SplineOptions, State, StopReason,
     min_common_duration, rest_to_rest, smooth, via_point_velocities,
 };
 use test_support::parse_csv;
@@ -270,6 +270,25 @@ fn experiment2_smooth_with_jerk_limit_meets_the_target() {
         "{}",
         s.total_duration()
     );
+}
+
+/// The time-allocation seed of experiment 2 (4.645 s when it was added) starts below the
+/// pipeline's whole via-point fixed point (4.73 s), and the one subproblem after it is
+/// certified and no slower.
+#[test]
+fn experiment2_starts_from_the_time_allocation_below_the_via_heuristic() {
+    let points = experiment2();
+    let limits = table1(false);
+    let options = SplineOptions {
+        max_iterations: 1,
+        ..SplineOptions::default()
+    };
+    let s = smooth(&points, &limits, &options).unwrap();
+    check(&s, &points, &limits);
+    let r = s.report();
+    assert_eq!(r.seed, SeedKind::TimeAllocation);
+    assert!(r.seed_total < VIA_HEURISTIC_TOTAL, "{}", r.seed_total);
+    assert!(s.total_duration() <= r.seed_total);
 }
 
 #[test]
