@@ -604,13 +604,7 @@ fn solve_qp(
         None => f64::INFINITY,
     };
     let m_rows = rows.b.len();
-    let a = CscMatrix::new_from_triplets(
-        m_rows,
-        n,
-        rows.row.clone(),
-        rows.col.clone(),
-        rows.val.clone(),
-    );
+    let a = rows.csc(n);
     let cones = [
         SupportedConeT::ZeroConeT(rows.equalities),
         SupportedConeT::NonnegativeConeT(m_rows - rows.equalities),
@@ -710,6 +704,29 @@ impl Rows {
             self.val.push(v);
         }
         self.b.push(rhs);
+    }
+
+    /// The matrix in compressed-column form with `n` columns. The rows were pushed in
+    /// order and no row repeats a column, so a counting pass per column gives sorted,
+    /// duplicate-free columns in `O(nnz)` (clarabel's triplet constructor sorts, about 8 %
+    /// of a fixed-knot solve's instructions).
+    fn csc(&self, n: usize) -> CscMatrix<f64> {
+        let mut colptr = vec![0usize; n + 1];
+        for &c in &self.col {
+            colptr[c + 1] += 1;
+        }
+        for c in 0..n {
+            colptr[c + 1] += colptr[c];
+        }
+        let mut next = colptr.clone();
+        let mut rowval = vec![0usize; self.col.len()];
+        let mut nzval = vec![0.0; self.col.len()];
+        for ((&r, &c), &v) in self.row.iter().zip(&self.col).zip(&self.val) {
+            rowval[next[c]] = r;
+            nzval[next[c]] = v;
+            next[c] += 1;
+        }
+        CscMatrix::new(self.b.len(), n, colptr, rowval, nzval)
     }
 
     fn all_finite(&self) -> bool {
