@@ -4,7 +4,8 @@
 //! `cargo run --release -p quintic --example spline_experiment2 [WAYPOINTS]` — with a number,
 //! times a synthetic path of that many waypoints instead (a deterministic sine sweep).
 //! Environment overrides of [`quintic::SplineOptions`]: `SPLINE_COLLOCATION`, `SPLINE_CUTS`,
-//! `SPLINE_RHO`, `SPLINE_MAX_ITER`, `SPLINE_WALL_S` (wall-clock budget, s).
+//! `SPLINE_RHO`, `SPLINE_MAX_ITER`, `SPLINE_TOL`, `SPLINE_STALL`, `SPLINE_WALL_S`
+//! (wall-clock budget, s).
 
 use std::time::Instant;
 
@@ -91,6 +92,18 @@ fn main() -> Result<(), quintic::QuinticError> {
             .and_then(|v| v.parse().ok())
         {
             opts.max_iterations = c;
+        }
+        if let Some(c) = std::env::var("SPLINE_TOL")
+            .ok()
+            .and_then(|v| v.parse().ok())
+        {
+            opts.tolerance = c;
+        }
+        if let Some(c) = std::env::var("SPLINE_STALL")
+            .ok()
+            .and_then(|v| v.parse().ok())
+        {
+            opts.stall_tolerance = c;
         }
         if let Some(c) = std::env::var("SPLINE_WALL_S")
             .ok()

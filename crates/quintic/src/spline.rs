@@ -39,12 +39,16 @@
 //!    so (up or down), then checked again with the exact extrema: that certificate is final,
 //!    a candidate that fails it is never accepted.
 //! 3. **Convex subproblem.** At the current (certified) spline the velocity, acceleration
-//!    and jerk of every piece and joint are linearised in `(h_i, v_k, a_k)` at collocation
+//!    and jerk of every piece and joint are linearised in `(1/h_i, v_k, a_k)` at collocation
 //!    points: a fixed grid of [`SplineOptions::collocation_points`] interior phases plus the
 //!    current interior extrema of each quantity (where the linearisation of the peak is
-//!    first-order exact) and, for jerk, the piece ends. With a box trust region of radius
-//!    `ρ` (relative to `h_i`, `vmax_j`, `amax_j`) and a small proximal term this is a sparse
-//!    QP, solved by `clarabel`. Rows that cannot become active inside the box are left out,
+//!    first-order exact) and, for jerk, the piece ends. The durations enter through their
+//!    rates `1/h_i` (a step lands at `h_i / (1 + w_i)`): the dominant term of the `n`-th
+//!    derivative, `d Bd⁽ⁿ⁾ h⁻ⁿ`, is linear in the rate for the velocity and less curved for
+//!    the acceleration and jerk, and the total `Σ h_i / (1 + w_i)` is convex with an exact
+//!    second-order term (on experiment 2 this took 18 subproblems to 11, 87 QP solves to
+//!    53). With a box trust region of radius `ρ` (relative to `1/h_i`, `vmax_j`, `amax_j`)
+//!    and a small proximal term this is a sparse QP, solved by `clarabel`. Rows that cannot become active inside the box are left out,
 //!    so the subproblem has a few rows per piece.
 //!    **Correction rounds** (at most [`SplineOptions::max_cut_rounds`]) then evaluate the
 //!    trial spline exactly: where a true peak of a trial piece exceeds its limit, a row is
@@ -80,7 +84,13 @@
 //! duration and the states of two knots of one joint). `clarabel` is a maintained pure-Rust
 //! interior-point solver for cone programmes with sparse LDLᵀ factorisation (no BLAS or C
 //! toolchain), deterministic, with iteration and time limits of its own, and it reports a
-//! typed status instead of failing silently. No alternative solver was measured.
+//! typed status instead of failing silently. No alternative solver was measured. Its
+//! settings were (callgrind, experiment 2): the tolerance 1e-3 instead of 1e-5 saves a
+//! quarter of the instructions for the same totals; switching off equilibration or
+//! presolve changes nothing measurable; the set-up of each solve (AMD ordering, symbolic
+//! factorisation, about a quarter of its cost) cannot be reused between correction rounds,
+//! which add rows. A QP solver with warm starts (an active-set or ADMM method) could reuse
+//! the previous round's solution; that was not tried.
 //!
 //! # Free knots
 //!
