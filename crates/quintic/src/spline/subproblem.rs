@@ -46,11 +46,13 @@ const CLEARANCE_PUSH: f64 = 0.5;
 
 /// Relative accuracy asked of clarabel (gap and feasibility) for fixed knots; the
 /// certificate does not depend on it, only the quality of a step does. Measured
-/// (callgrind, experiment 2 with and without the jerk limit, rate variables): 1e-5 2.59 G
-/// instructions, 1e-4 2.45 G, 1e-3 1.96 G, 1e-2 1.47 G; the totals agree to 1e-4 s down
-/// to 1e-3 (3.4085 s, 3.6402 s) and lose 1e-3 s at 1e-2. On the synthetic sweeps of 25 and
-/// 50 waypoints 1e-3 takes 35-25 % fewer interior-point iterations than 1e-5 as well.
-const SOLVER_TOLERANCE: f64 = 1e-3;
+/// (callgrind, experiment 2 with and without the jerk limit, rate variables, before the
+/// time-allocation seed): 1e-5 2.59 G instructions, 1e-4 2.45 G, 1e-3 1.96 G, 1e-2 1.47 G;
+/// the totals agree to 1e-4 s down to 1e-3 (3.4085 s, 3.6402 s) and lose 1e-3 s at 1e-2.
+/// With the seed: 1e-3 1.515 G, 3e-3 1.279 G for 3.4088 s and 3.6405 s, within the stall
+/// rule's own 1e-4 relative; on the synthetic sweeps of 25 and 50 waypoints 3e-3 takes 8 %
+/// and 18 % fewer interior-point iterations than 1e-3 for totals within 2e-4 relative.
+const SOLVER_TOLERANCE: f64 = 3e-3;
 
 /// Relative accuracy asked of clarabel for free knots (the clearance rows).
 const FREE_SOLVER_TOLERANCE: f64 = 1e-7;
@@ -708,8 +710,8 @@ impl Rows {
 
     /// The matrix in compressed-column form with `n` columns. The rows were pushed in
     /// order and no row repeats a column, so a counting pass per column gives sorted,
-    /// duplicate-free columns in `O(nnz)` (clarabel's triplet constructor sorts, about 8 %
-    /// of a fixed-knot solve's instructions).
+    /// duplicate-free columns in `O(nnz)` (clarabel's triplet constructor sorts them: 5 %
+    /// of the instructions of experiment 2 by callgrind).
     fn csc(&self, n: usize) -> CscMatrix<f64> {
         let mut colptr = vec![0usize; n + 1];
         for &c in &self.col {
