@@ -86,7 +86,8 @@
 //! toolchain), deterministic, with iteration and time limits of its own, and it reports a
 //! typed status instead of failing silently. No alternative solver was measured. Its
 //! settings were (callgrind, experiment 2): the tolerance 1e-3 instead of 1e-5 saves a
-//! quarter of the instructions for the same totals; switching off equilibration or
+//! quarter of the instructions for the same totals, 3e-3 another sixth for totals within
+//! the stall rule's 1e-4 relative; switching off equilibration or
 //! presolve changes nothing measurable; the set-up of each solve (AMD ordering, symbolic
 //! factorisation, about a quarter of its cost) cannot be reused between correction rounds,
 //! which add rows. A QP solver with warm starts (an active-set or ADMM method) could reuse
