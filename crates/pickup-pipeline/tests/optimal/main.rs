@@ -4,6 +4,8 @@
 //! own distance, experiment 3 reported, and `quintic::optimal` never slower than
 //! `quintic::smooth` on a seeded set of scenes.
 
+mod checklist;
+
 use std::path::PathBuf;
 
 use glam::DVec3;
