@@ -123,6 +123,20 @@ impl Segment {
     pub fn states(&self, t: f64) -> Vec<State> {
         self.joints.iter().map(|q| q.state(t)).collect()
     }
+
+    /// The time reverse `r(t) = q(h - t)` of the segment: the quintic from the end state
+    /// with its velocity negated to the start state with its velocity negated (`r' = -q'`,
+    /// `r'' = q''`, `r''' = -q'''`), the same duration. A quintic is fixed by its six
+    /// boundary values, so this is the reverse up to rounding.
+    ///
+    /// # Errors
+    /// As [`Segment::new`] (only for states so large that the reverse overflows).
+    pub fn reversed(&self) -> Result<Segment, QuinticError> {
+        let flip = |s: State| State::new(s.position, -s.velocity, s.acceleration);
+        let start: Vec<State> = self.joints.iter().map(|q| flip(q.end())).collect();
+        let end: Vec<State> = self.joints.iter().map(|q| flip(q.start())).collect();
+        Segment::new(&start, &end, self.duration)
+    }
 }
 
 /// The state of every joint at one instant of a trajectory.
@@ -310,6 +324,34 @@ impl Trajectory {
     ) -> Result<Trajectory, QuinticError> {
         let v = via_point_velocities(waypoints, durations)?;
         Trajectory::new(waypoints, durations, Some(&v), None)
+    }
+
+    /// The time reverse `r(t) = q(T - t)` of the whole trajectory (`T` its duration): the
+    /// segments in reverse order, each [`Segment::reversed`]. It passes the same
+    /// configurations with the same |velocity|, |acceleration| and |jerk| (at mirrored
+    /// times), so it meets any symmetric limits the forward trajectory meets; it starts
+    /// (ends) at rest exactly when the forward one ends (starts) at rest.
+    ///
+    /// # Errors
+    /// As [`Segment::reversed`].
+    pub fn reversed(&self) -> Result<Trajectory, QuinticError> {
+        let segments = self
+            .segments
+            .iter()
+            .rev()
+            .map(Segment::reversed)
+            .collect::<Result<Vec<_>, _>>()?;
+        // Mirrored start times, `T - end` of the forward segment (the first ends at the
+        // forward's last start): the same total exactly, segment `k` of the reverse spanning
+        // the mirror image of the forward's segment `n - 1 - k`.
+        let starts = std::iter::once(0.0)
+            .chain(self.starts.iter().skip(1).rev().map(|&s| self.total - s))
+            .collect();
+        Ok(Trajectory {
+            segments,
+            starts,
+            total: self.total,
+        })
     }
 
     /// The segments, in order.

@@ -1343,3 +1343,113 @@ fn quartic_in_repeated_and_end_roots() {
         assert!((x - want).abs() <= 1e-15, "{r:?}");
     }
 }
+
+/// Allowed difference between the reverse and the forward trajectory at mirrored times,
+/// relative to the magnitude of the quantity (the reverse is rebuilt from the boundary
+/// states, so they agree up to the rounding of two polynomial constructions).
+const REVERSE_TOLERANCE: f64 = 1e-9;
+
+/// Forward difference step (s) of the finite-difference check of the reverse's velocity.
+const REVERSE_FD_STEP: f64 = 1e-6;
+
+#[test]
+fn reversed_trajectory_is_the_time_reverse_in_position_velocity_acceleration_and_jerk() {
+    // Three segments of two joints, moving through the interior waypoints (non-zero
+    // velocities and accelerations there), at rest at both ends.
+    let points = vec![
+        vec![0.0, 1.0],
+        vec![0.4, 0.7],
+        vec![1.1, 0.9],
+        vec![1.5, -0.2],
+    ];
+    let durations = [0.7, 1.3, 0.9];
+    let v = vec![
+        vec![0.0, 0.0],
+        vec![0.8, -0.3],
+        vec![0.5, 0.6],
+        vec![0.0, 0.0],
+    ];
+    let a = vec![
+        vec![0.0, 0.0],
+        vec![0.2, 1.1],
+        vec![-0.9, -0.4],
+        vec![0.0, 0.0],
+    ];
+    let fwd = Trajectory::new(&points, &durations, Some(&v), Some(&a)).unwrap();
+    let rev = fwd.reversed().unwrap();
+    let total = fwd.total_duration();
+    assert_eq!(
+        rev.total_duration().to_bits(),
+        total.to_bits(),
+        "the same duration exactly"
+    );
+    assert_eq!(rev.segments().len(), 3);
+    // Segment k of the reverse is segment 2 - k of the forward, same duration.
+    for (k, s) in rev.segments().iter().enumerate() {
+        assert_eq!(
+            s.duration().to_bits(),
+            durations[2 - k].to_bits(),
+            "segment {k}"
+        );
+    }
+    // The forward's segment and local time at `t`, found here from the durations.
+    let locate = |t: f64| {
+        let mut start = 0.0;
+        for (i, &h) in durations.iter().enumerate() {
+            if t < start + h || i + 1 == durations.len() {
+                return (i, t - start);
+            }
+            start += h;
+        }
+        unreachable!()
+    };
+    // Instants that avoid the joins (jerk may jump there).
+    for k in 0..=97 {
+        let t = total * (f64::from(k) + 0.31) / 98.5;
+        let (i, local) = locate(total - t);
+        let (ir, local_r) = locate_in(&rev, t);
+        assert_eq!(ir, 2 - i, "segment at {t}");
+        for j in 0..2 {
+            let q = &fwd.segments()[i].joints()[j];
+            let r = &rev.segments()[ir].joints()[j];
+            // Derivative k of the reverse is (-1)^k times the forward's at the mirror.
+            let pairs = [
+                ("q", r.position(local_r), q.position(local)),
+                ("v", r.velocity(local_r), -q.velocity(local)),
+                ("a", r.acceleration(local_r), q.acceleration(local)),
+                ("jerk", r.jerk(local_r), -q.jerk(local)),
+            ];
+            for (what, got, want) in pairs {
+                let tol = REVERSE_TOLERANCE * (1.0 + want.abs());
+                assert_close!(got, want, tol, "{what} of joint {j} at {t}");
+            }
+            // Independently of the forward's derivatives: the reverse's velocity is the
+            // rate of change of the forward's position at the mirrored time, negated.
+            let fd = (fwd.sample_at(total - t + REVERSE_FD_STEP).position[j]
+                - fwd.sample_at(total - t - REVERSE_FD_STEP).position[j])
+                / (2.0 * REVERSE_FD_STEP);
+            assert_close!(rev.sample_at(t).velocity[j], -fd, 1e-6, "fd v at {t}");
+        }
+    }
+    // Ends: the reverse starts where the forward ends, at rest, and vice versa.
+    assert_eq!(rev.sample_at(0.0).position, points[3]);
+    assert_eq!(rev.sample_at(total).position, points[0]);
+    assert_eq!(rev.sample_at(0.0).velocity, vec![0.0, 0.0]);
+    // Reversing twice gives the forward back.
+    let back = rev.reversed().unwrap();
+    for k in 0..=20 {
+        let t = total * f64::from(k) / 20.0;
+        let (x, y) = (back.sample_at(t), fwd.sample_at(t));
+        for j in 0..2 {
+            assert_close!(x.position[j], y.position[j], 1e-12, "twice q at {t}");
+            assert_close!(x.velocity[j], y.velocity[j], 1e-12, "twice v at {t}");
+        }
+    }
+}
+
+/// The segment of `traj` holding time `t` and the local time in it.
+fn locate_in(traj: &Trajectory, t: f64) -> (usize, f64) {
+    let starts = traj.segment_starts();
+    let i = starts.partition_point(|&s| s <= t).saturating_sub(1);
+    (i, t - starts[i])
+}

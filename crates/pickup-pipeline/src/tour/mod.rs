@@ -21,8 +21,9 @@
 pub mod bound;
 pub mod join;
 pub mod report;
+pub mod reverse;
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
 
 use apf_plan::DistanceField;
@@ -155,6 +156,9 @@ pub struct Leg {
     pub to: Node,
     /// Its planned, verified motion; `None` when both ends are one place (no motion).
     pub outcome: Option<Arc<Outcome>>,
+    /// Whether the motion is the verified time reverse of the leg planned the other way
+    /// ([`reverse::reverse`]).
+    pub reversed: bool,
 }
 
 /// Samples per vertical part at which [`vertical_deviation`] measures the tool.
@@ -235,10 +239,14 @@ pub struct TourOutcome {
     pub converged: bool,
     /// Legs planned for real.
     pub legs_planned: usize,
+    /// Legs run as the verified time reverse of the other direction's plan
+    /// ([`reverse::reverse`]) instead of being planned.
+    pub legs_reversed: usize,
     /// Legs the ordering could use (every pair of places).
     pub pairs: usize,
-    /// The real time (s) of every leg planned (file ball indices), `+inf` for a leg that
-    /// could not be planned or did not verify.
+    /// The real time (s) of every leg whose motion is known (file ball indices): planned,
+    /// or the time of the planned reverse; `+inf` for a leg that could not be planned or did
+    /// not verify.
     pub leg_times: BTreeMap<(Node, Node), f64>,
     /// The joined trajectory and its verification.
     pub joined: join::Joined,
@@ -373,6 +381,14 @@ fn legs_of(trips: &[Vec<usize>]) -> Vec<(Node, Node)> {
 }
 
 /// The lazy evaluation's state: the places, the tour's scenario and every leg planned.
+///
+/// Legs are keyed by [`Lazy::key`]: file ball indices, and home written as the basket when
+/// both are one place (their legs are one motion). Each unordered pair is planned once, in
+/// its canonical direction (the smaller node first), whichever direction a tour asks for
+/// first, so that a leg's time does not depend on the order the lazy evaluation met it in;
+/// the other direction is its time reverse ([`reverse`]), verified on its own before a tour
+/// is accepted with it. A direction is planned for real when the canonical one failed, is
+/// not at rest at its ends, or its reverse did not verify.
 struct Lazy<'a> {
     base: &'a Scenario,
     spec: &'a TourSpec,
@@ -381,8 +397,11 @@ struct Lazy<'a> {
     basket: Place,
     /// Places of the balls (file indices), `None` for a skipped ball.
     balls: Vec<Option<Place>>,
-    /// Every leg planned (file ball indices).
+    /// Every leg planned for real.
     planned: BTreeMap<(Node, Node), Planned>,
+    /// Every leg reversed from the other direction's plan: verified (`Ok`), or why not
+    /// (then it is planned for real).
+    reversed: BTreeMap<(Node, Node), Planned>,
     rounds: usize,
 }
 
@@ -408,20 +427,69 @@ impl Lazy<'_> {
         (self.place(from).at - self.place(to).at).length() < SAME_PLACE
     }
 
-    /// The cost known of a leg (file indices): its real time, +inf when it failed, its
-    /// lower bound when not planned, 0 between one place.
+    /// The key of a leg (file indices): home as the basket when they are one place.
+    fn key(&self, from: Node, to: Node) -> (Node, Node) {
+        let alias = |n: Node| {
+            if n == Node::Home && self.same_place(Node::Home, Node::Basket) {
+                Node::Basket
+            } else {
+                n
+            }
+        };
+        (alias(from), alias(to))
+    }
+
+    /// The planned leg (key) whose reverse gives `key`'s motion, when there is one: `key`
+    /// is not canonical, the canonical direction is planned, verified and at rest at its
+    /// ends, and its reverse did not fail verification.
+    fn reverse_source(&self, (a, b): (Node, Node)) -> Option<&Arc<Outcome>> {
+        if a < b || matches!(self.reversed.get(&(a, b)), Some(Err(_))) {
+            return None;
+        }
+        match self.planned.get(&(b, a)) {
+            Some(Ok(o)) if reverse::reversible(o) => Some(o),
+            _ => None,
+        }
+    }
+
+    /// The motion known of a leg (key): planned, or reversed and verified.
+    fn known(&self, key: (Node, Node)) -> Option<&Planned> {
+        self.planned
+            .get(&key)
+            .or_else(|| self.reversed.get(&key).filter(|r| r.is_ok()))
+    }
+
+    /// The cost known of a leg (file indices): its real time (planned, or the time of the
+    /// planned reverse), +inf when it failed, its lower bound when not planned, 0 between
+    /// one place.
     fn cost(&self, from: Node, to: Node) -> f64 {
         if self.same_place(from, to) {
             return 0.0;
         }
-        match self.planned.get(&(from, to)) {
+        let key = self.key(from, to);
+        match self.known(key) {
             Some(Ok(o)) => o.trajectory.total_duration(),
             Some(Err(_)) => f64::INFINITY,
-            None => {
-                let (a, b) = (self.place(from), self.place(to));
-                bound::leg(&a.q, &a.q_up, &b.q_up, &b.q, &self.limits)
-            }
+            None => match self.reverse_source(key) {
+                Some(o) => o.trajectory.total_duration(),
+                None => {
+                    let (a, b) = (self.place(from), self.place(to));
+                    bound::leg(&a.q, &a.q_up, &b.q_up, &b.q, &self.limits)
+                }
+            },
         }
+    }
+
+    /// Every leg (file indices) of `legs` whose time is known, with its time.
+    fn known_times(&self, legs: &[(Node, Node)]) -> BTreeMap<(Node, Node), f64> {
+        legs.iter()
+            .filter(|&&(a, b)| {
+                let key = self.key(a, b);
+                !self.same_place(a, b)
+                    && (self.known(key).is_some() || self.reverse_source(key).is_some())
+            })
+            .map(|&(a, b)| ((a, b), self.cost(a, b)))
+            .collect()
     }
 
     /// Every leg an ordering of `kept` can use (file indices).
@@ -464,16 +532,34 @@ impl Lazy<'_> {
         Ok(c)
     }
 
-    /// Plans the legs not planned yet, in parallel (collected in order: the same for any
-    /// thread count).
+    /// The keys of the legs of `legs` (file indices) with a motion and none known yet.
+    fn open(&self, legs: &[(Node, Node)]) -> BTreeSet<(Node, Node)> {
+        legs.iter()
+            .filter(|&&(a, b)| !self.same_place(a, b))
+            .map(|&(a, b)| self.key(a, b))
+            .filter(|&k| self.known(k).is_none())
+            .collect()
+    }
+
+    /// Plans the legs of `legs` (file indices) whose time is not known, in parallel
+    /// (collected in order: the same for any thread count): the canonical direction of a
+    /// pair, or the asked one where that cannot be reversed.
     fn plan(&mut self, legs: &[(Node, Node)]) {
-        let todo: Vec<(Node, Node)> = legs
+        let keys = self.open(legs);
+        let todo: BTreeSet<(Node, Node)> = keys
             .iter()
-            .copied()
-            .filter(|&(a, b)| !self.same_place(a, b) && !self.planned.contains_key(&(a, b)))
-            .collect::<std::collections::BTreeSet<_>>()
-            .into_iter()
+            .map(|&(a, b)| {
+                let canonical_open = a > b && !self.planned.contains_key(&(b, a));
+                let reverse_failed = matches!(self.reversed.get(&(a, b)), Some(Err(_)));
+                if canonical_open && !reverse_failed {
+                    (b, a)
+                } else {
+                    (a, b)
+                }
+            })
+            .filter(|k| !self.planned.contains_key(k) && self.reverse_source(*k).is_none())
             .collect();
+        let todo: Vec<(Node, Node)> = todo.into_iter().collect();
         let results: Vec<Planned> = todo
             .par_iter()
             .map(|&(a, b)| {
@@ -486,6 +572,35 @@ impl Lazy<'_> {
             })
             .collect();
         self.planned.extend(todo.into_iter().zip(results));
+    }
+
+    /// Reverses and verifies, in parallel, every leg of `legs` (file indices) whose time is
+    /// known from the other direction's plan only; one that fails is planned for real the
+    /// next time it is asked for. Returns whether every leg of `legs` now has a motion.
+    fn reverse(&mut self, legs: &[(Node, Node)]) -> bool {
+        let flips: Vec<(Node, Node)> = self
+            .open(legs)
+            .into_iter()
+            .filter(|&k| self.reverse_source(k).is_some())
+            .collect();
+        let results: Vec<Planned> = flips
+            .par_iter()
+            .map(|&k| match self.reverse_source(k) {
+                Some(o) => reverse::reverse(o).and_then(|r| {
+                    if r.verified() {
+                        Ok(Arc::new(r))
+                    } else {
+                        Err(format!(
+                            "the reverse of its motion fails verification: {}",
+                            r.verification.violations(r.scenario.units).join("; ")
+                        ))
+                    }
+                }),
+                None => Err("no motion to reverse".to_string()),
+            })
+            .collect();
+        self.reversed.extend(flips.into_iter().zip(results));
+        self.open(legs).is_empty()
     }
 
     /// Orders `kept` (file indices) lazily with `order`.
@@ -513,10 +628,13 @@ impl Lazy<'_> {
                 Err(e) => return self.stuck(kept).unwrap_or(Err(e)),
             };
             let legs: Vec<(Node, Node)> = legs_of(&tour.trips).into_iter().map(file).collect();
-            if legs
+            // Every leg's time known: the tour is accepted once its reversed legs verify
+            // (only the chosen tour's reverses are checked, not every candidate's).
+            let timed = self
+                .open(&legs)
                 .iter()
-                .all(|&(a, b)| self.same_place(a, b) || self.planned.contains_key(&(a, b)))
-            {
+                .all(|&k| self.reverse_source(k).is_some());
+            if timed && self.reverse(&legs) {
                 return Ok(Ordered::Tour(tour, true));
             }
             self.rounds += 1;
@@ -530,6 +648,11 @@ impl Lazy<'_> {
                 limit: 0,
             });
         };
+        // Its legs timed by a reverse get their motion (one whose reverse fails is planned).
+        let legs: Vec<(Node, Node)> = legs_of(&tour.trips).into_iter().map(file).collect();
+        if !self.reverse(&legs) {
+            self.plan(&legs);
+        }
         let c = self.matrix(kept)?;
         match pick_tour::evaluate(&problem, &c, &tour.trips) {
             Ok(total) => Ok(Ordered::Tour(
@@ -556,7 +679,7 @@ impl Lazy<'_> {
             let failed = |legs: Vec<(Node, Node)>| {
                 let mut first = None;
                 for leg in legs {
-                    match self.planned.get(&leg) {
+                    match self.planned.get(&self.key(leg.0, leg.1)) {
                         Some(Err(e)) => {
                             first.get_or_insert_with(|| {
                                 format!("no leg {} -> {} could be planned: {e}", leg.0, leg.1)
@@ -681,6 +804,7 @@ pub fn bound_costs(
             basket: places.basket,
             balls: places.balls,
             planned: BTreeMap::new(),
+            reversed: BTreeMap::new(),
             rounds: 0,
         };
         let kept: Vec<usize> = (0..spec.balls.len())
@@ -723,6 +847,7 @@ fn plan_with(
         basket,
         balls,
         planned: BTreeMap::new(),
+        reversed: BTreeMap::new(),
         rounds: 0,
     };
     let mut kept: Vec<usize> = (0..spec.balls.len())
@@ -774,26 +899,19 @@ fn plan_with(
             from,
             to,
             outcome: lazy
-                .planned
-                .get(&(from, to))
+                .known(lazy.key(from, to))
                 .and_then(|p| p.as_ref().ok())
                 .cloned(),
+            reversed: !lazy.planned.contains_key(&lazy.key(from, to))
+                && lazy.reversed.contains_key(&lazy.key(from, to)),
         })
         .collect();
     let joined = join::join(base, robot, model, &lazy.home.q, &legs, spec.dwell)?;
     Ok(TourOutcome {
         pairs: Lazy::pairs(&kept).len(),
-        leg_times: lazy
-            .planned
-            .iter()
-            .map(|(&k, p)| {
-                let t = p
-                    .as_ref()
-                    .map_or(f64::INFINITY, |o| o.trajectory.total_duration());
-                (k, t)
-            })
-            .collect(),
+        leg_times: lazy.known_times(&Lazy::pairs(&kept)),
         legs_planned: lazy.planned.len(),
+        legs_reversed: lazy.reversed.values().filter(|r| r.is_ok()).count(),
         rounds: lazy.rounds,
         scenario: base.clone(),
         robot: robot.clone(),

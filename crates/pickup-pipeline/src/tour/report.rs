@@ -34,6 +34,8 @@ pub struct JsonLeg {
     pub path_points: usize,
     /// Planned with the whole arm's fields.
     pub whole_arm: bool,
+    /// The verified time reverse of the leg planned the other way (docs/TOUR.md).
+    pub reversed: bool,
     /// Largest horizontal distance of the tool from the vertical line during the lift-off
     /// and the descent (length unit, [`super::vertical_deviation`]).
     pub vertical_deviation: f64,
@@ -109,6 +111,8 @@ pub struct JsonTour {
     pub converged: bool,
     /// Legs planned for real.
     pub legs_planned: usize,
+    /// Legs run as the verified time reverse of the other direction's plan.
+    pub legs_reversed: usize,
     /// Legs the ordering could use.
     pub pairs: usize,
     /// Verification of the joined trajectory (every sample, the whole arm).
@@ -170,6 +174,7 @@ pub fn json(o: &TourOutcome) -> JsonTour {
                 time: l.duration(),
                 path_points: l.outcome.as_ref().map_or(0, |x| x.path.len()),
                 whole_arm: l.outcome.as_ref().is_some_and(|x| x.whole_arm),
+                reversed: l.reversed,
                 vertical_deviation: l
                     .outcome
                     .as_ref()
@@ -205,6 +210,7 @@ pub fn json(o: &TourOutcome) -> JsonTour {
         rounds: o.rounds,
         converged: o.converged,
         legs_planned: o.legs_planned,
+        legs_reversed: o.legs_reversed,
         pairs: o.pairs,
         verification: joined.verification,
     }
@@ -250,12 +256,14 @@ pub fn text(o: &TourOutcome) -> String {
     }
     let _ = writeln!(
         t,
-        "total {:.3} s ({:.3} s moving, {:.3} s dwelling); {} of {} legs planned in {} round(s){}",
+        "total {:.3} s ({:.3} s moving, {:.3} s dwelling); {} of {} legs planned ({} more \
+         reversed) in {} round(s){}",
         j.total_time,
         j.motion_time,
         j.dwell_time,
         j.legs_planned,
         j.pairs,
+        j.legs_reversed,
         j.rounds,
         if j.converged {
             ""

@@ -158,6 +158,10 @@ fn optimal_order_equals_brute_force_and_the_lazy_evaluation_plans_fewer_legs() {
         all.pairs - 1,
         "every pair but basket -> home (one place)"
     );
+    // Each unordered pair is planned once (home is the basket here): basket <-> ball and
+    // ball <-> ball; the other direction is its verified time reverse.
+    let n = BALLS.len();
+    assert_eq!(all.legs_planned, n + n * (n - 1) / 2);
     let best = brute_force(BALLS.len(), 2, 0.2, &all.leg_times);
     assert!(
         (all.tour.total - best).abs() < 1e-9,
