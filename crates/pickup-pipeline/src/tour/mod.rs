@@ -29,6 +29,7 @@ use std::sync::Arc;
 use apf_plan::DistanceField;
 use dh_kin::{Branch, Elbow};
 use glam::DVec3;
+use pick_tour::SearchOptions;
 pub use pick_tour::{CostMatrix, Node, Order, Tour, TourProblem};
 
 use rayon::prelude::*;
@@ -41,6 +42,10 @@ use crate::verify::VerifyError;
 
 /// Most rounds of the lazy evaluation (solve, plan the chosen tour's new legs).
 pub const MAX_ROUNDS: usize = 64;
+
+/// Perturbation restarts of the local search in the rounds before the first whose tour has
+/// every leg timed (then the full [`SearchOptions::default`] search takes over).
+pub const QUICK_RESTARTS: usize = 0;
 
 /// Fields of at most this many balls plan every pair of places before ordering.
 pub const PLAN_ALL_PAIRS_MAX: usize = 6;
@@ -621,9 +626,21 @@ impl Lazy<'_> {
             (f(a), f(b))
         };
         let mut last = None;
-        for _ in 0..MAX_ROUNDS {
+        // Beyond the exact solver, the rounds search with fewer restarts until their tour's
+        // legs are all timed; from then on with the full search, whose tour is the answer.
+        let mut quick = order == Order::Optimal && kept.len() > pick_tour::EXACT_MAX_BALLS;
+        let quick_options = SearchOptions::default().with_restarts(QUICK_RESTARTS)?;
+        for _ in 0..2 * MAX_ROUNDS {
+            if self.rounds >= MAX_ROUNDS {
+                break;
+            }
             let c = self.matrix(kept)?;
-            let tour = match pick_tour::solve(&problem, &c, order, seed) {
+            let solved = if quick {
+                pick_tour::local_search(&problem, &c, seed, &quick_options)
+            } else {
+                pick_tour::solve(&problem, &c, order, seed)
+            };
+            let tour = match solved {
                 Ok(t) => t,
                 Err(e) => return self.stuck(kept).unwrap_or(Err(e)),
             };
@@ -634,6 +651,10 @@ impl Lazy<'_> {
                 .open(&legs)
                 .iter()
                 .all(|&k| self.reverse_source(k).is_some());
+            if timed && quick {
+                quick = false;
+                continue;
+            }
             if timed && self.reverse(&legs) {
                 return Ok(Ordered::Tour(tour, true));
             }
