@@ -54,6 +54,20 @@ pub fn between_speeds(d: f64, u: f64, w: f64, v: f64, a: f64) -> f64 {
     }
 }
 
+/// Largest speed (rad/s) along a direction at which a joint can arrive at time `t` (s) after
+/// starting at rest, having moved `d` (rad, signed along that direction), with speed `v` and
+/// acceleration `a`: the bang-bang motion that first accelerates against the direction, then
+/// along it (`x(t) = d` fixes the switch), `a (2 sqrt(d / a + t² / 2) - t)`, at most `v`.
+/// It grows with `d`, so a joint that moves against the direction (`d < 0`) arrives no faster
+/// than one that returns to its start (`d = 0`: `(√2 - 1) a t`), which is what is returned
+/// for `d < 0`. It grows with `t` by at most `(√2 - 1) a < a` per second (for `d >= 0`; it
+/// is `(√2 - 1) a t` below 0), which is what [`leg`]'s argument needs.
+#[must_use]
+pub fn arrival_speed(d: f64, t: f64, v: f64, a: f64) -> f64 {
+    let s = (d.max(0.0) / a + 0.5 * t * t).sqrt();
+    (a * (2.0 * s - t)).clamp(0.0, v)
+}
+
 /// Shortest time (s) for one joint to start at rest at `xs[0]`, pass every `xs[i]` in order
 /// and end at rest at the last, with speed `v` and acceleration `a`: wherever the sequence
 /// turns back the joint's position has an extremum beyond the turning value, where its
@@ -83,11 +97,16 @@ pub fn through(xs: &[f64], v: f64, a: f64) -> f64 {
 /// lift-off) and `b_up` (the top of the descent) and ends at rest at `b`: the larger of the
 /// slowest joint's [`through`] time over the four configurations and the parts' bound. The
 /// lift-off takes `t1 >= L1` (its slowest joint from rest), the descent `t3 >= L3`, and in
-/// between every joint covers its middle distance entering at a speed of at most `a t1`
-/// and leaving at at most `a t3` ([`between_speeds`]); `t1 + t2` grows with `t1` (a faster
-/// entry saves at most `1/a` s per rad/s), so `L1 + L3 + ` the slowest joint's middle time
-/// at `t1 = L1`, `t3 = L3` holds. Both hold for any motion through those waypoints in that
-/// order within the limits.
+/// between every joint covers its middle distance `b_up - a_up` entering at a speed along
+/// it of at most `u(t1)` = [`arrival_speed`] of its lift `a_up - a` (signed along the middle
+/// move) in `t1`, and leaving at at most `w(t3)`, the same of its descent run backwards
+/// (`b - b_up` along the middle move, in `t3`) ([`between_speeds`]). A joint that does not
+/// move in the lift (the base joint under a vertical lift) enters at at most
+/// `(√2 - 1) a t1`: it must be back at its start at `t1`. `t1 + t2` grows with `t1`: a
+/// faster entry saves at most `1/a` s per rad/s ([`between_speeds`]' slope in its entry
+/// speed is at least `-1/a`), and `u` grows by at most `a` per second of `t1`; the same for
+/// `t3`; so `L1 + L3 + ` the slowest joint's middle time at `t1 = L1`, `t3 = L3` holds. Both
+/// hold for any motion through those waypoints in that order within the limits.
 #[must_use]
 pub fn leg(a: &[f64], a_up: &[f64], b_up: &[f64], b: &[f64], limits: &JointLimits) -> f64 {
     let whole = (0..a.len().min(limits.len()))
@@ -100,11 +119,15 @@ pub fn leg(a: &[f64], a_up: &[f64], b_up: &[f64], b: &[f64], limits: &JointLimit
         slowest(a, a_up, limits, from_rest),
         slowest(b_up, b, limits, from_rest),
     );
-    let middle = a_up
-        .iter()
-        .zip(b_up)
-        .zip(limits)
-        .map(|((x, y), &(v, acc))| between_speeds(y - x, acc * l1, acc * l3, v, acc))
+    let middle = (0..a.len().min(limits.len()))
+        .map(|j| {
+            let (v, acc) = limits[j];
+            let d = b_up[j] - a_up[j];
+            let along = if d < 0.0 { -1.0 } else { 1.0 };
+            let u = arrival_speed(along * (a_up[j] - a[j]), l1, v, acc);
+            let w = arrival_speed(along * (b[j] - b_up[j]), l3, v, acc);
+            between_speeds(d, u, w, v, acc)
+        })
         .fold(0.0, f64::max);
     whole.max(l1 + l3 + middle)
 }
@@ -133,8 +156,54 @@ mod tests {
         // Joint 2 goes up 0.1 and back: two rest-to-rest moves of 0.1 (2 sqrt(0.1) each).
         let turns = 4.0 * 0.1f64.sqrt();
         let l = from_rest(0.1, 1.0, 1.0);
-        let parts = 2.0 * l + between_speeds(1.0, l, l, 1.0, 1.0);
+        // Joint 1 does not move in the lift: it enters the middle at (√2 - 1) l at most.
+        let u = (2f64.sqrt() - 1.0) * l;
+        let parts = 2.0 * l + between_speeds(1.0, u, u, 1.0, 1.0);
         assert!((t - parts.max(2.0).max(turns)).abs() < 1e-12, "{t}");
+    }
+
+    #[test]
+    fn arrival_speed_closed_forms() {
+        let (v, a, t) = (10.0, 2.0, 0.5);
+        let back = (2f64.sqrt() - 1.0) * a * t;
+        assert!((arrival_speed(0.0, t, v, a) - back).abs() < 1e-12);
+        // Against the direction: no faster than returning to the start.
+        assert!((arrival_speed(-0.1, t, v, a) - back).abs() < 1e-12);
+        // Full acceleration all along: a t.
+        assert!((arrival_speed(0.5 * a * t * t, t, v, a) - a * t).abs() < 1e-12);
+        // The speed limit caps it.
+        assert!((arrival_speed(0.5 * a * t * t, t, 0.3, a) - 0.3).abs() < 1e-12);
+    }
+
+    /// Random motions checked against [`arrival_speed`].
+    const RANDOM_MOTIONS: usize = 2000;
+    /// Constant-acceleration steps of each random motion.
+    const STEPS: usize = 40;
+
+    #[test]
+    fn no_motion_from_rest_arrives_faster_than_arrival_speed() {
+        use rand_chacha::ChaCha8Rng;
+        use rand_core::{RngCore, SeedableRng};
+        let mut rng = ChaCha8Rng::seed_from_u64(13);
+        #[allow(clippy::cast_precision_loss)]
+        let mut unit = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let (v, a) = (1.5, 2.0);
+        for _ in 0..RANDOM_MOTIONS {
+            let t = 0.05 + unit();
+            let dt = t / STEPS as f64;
+            // Piecewise-constant acceleration in [-a, a], speed kept within [-v, v]; exact
+            // integration of every step.
+            let (mut x, mut u) = (0.0f64, 0.0f64);
+            let bias = 2.0 * unit() - 1.0;
+            for _ in 0..STEPS {
+                let acc = (a * (bias + 2.0 * unit() - 1.0)).clamp(-a, a);
+                let next = (u + acc * dt).clamp(-v, v);
+                x += 0.5 * (u + next) * dt;
+                u = next;
+            }
+            let bound = arrival_speed(x, t, v, a);
+            assert!(u <= bound + 1e-9, "t {t}, x {x}: {u} > {bound}");
+        }
     }
 
     #[test]

@@ -162,6 +162,19 @@ fn optimal_order_equals_brute_force_and_the_lazy_evaluation_plans_fewer_legs() {
     // ball <-> ball; the other direction is its verified time reverse.
     let n = BALLS.len();
     assert_eq!(all.legs_planned, n + n * (n - 1) / 2);
+    // The lower bounds are admissible: no leg planned (or reversed) is faster.
+    let (kept, _, bounds) = tour::bound_costs(&s).expect("bounds");
+    let local = |node: Node| match node {
+        Node::Ball(i) => Node::Ball(kept.iter().position(|&k| k == i).expect("kept")),
+        other => other,
+    };
+    for (&(a, b), &t) in &all.leg_times {
+        let bound = bounds.cost(local(a), local(b)).expect("bound");
+        assert!(
+            bound <= t,
+            "leg {a} -> {b}: bound {bound} s above its time {t} s"
+        );
+    }
     let best = brute_force(BALLS.len(), 2, 0.2, &all.leg_times);
     assert!(
         (all.tour.total - best).abs() < 1e-9,
