@@ -277,6 +277,17 @@ fn joined_trajectory_is_verified_at_every_sample() {
             .expect("json");
     assert_eq!(report["verification"]["verified"], true);
     assert_eq!(report["status"], "verified");
+    // The legs into the basket run the basket -> ball plans backwards: the checks below
+    // re-check reversed legs sample by sample.
+    let reversed = report["legs"]
+        .as_array()
+        .expect("legs")
+        .iter()
+        .filter(|l| l["reversed"] == true)
+        .count();
+    assert!(reversed > 0, "no reversed leg in {report}");
+    // Counted over both orders evaluated (the nearest-neighbour comparison's too).
+    assert!(report["legs_reversed"].as_u64() >= Some(reversed as u64));
     for name in ["tour.svg", "report.html"] {
         assert!(out.join(name).is_file(), "{name}");
     }
