@@ -1,5 +1,6 @@
 //! `pickup tour` end to end on the 20-ball bench field (scenarios/tour/field-20.toml, without
-//! file I/O): placing, lower bounds, the lazy evaluation (legs planned, timed and verified),
+//! file I/O): placing, lower bounds, the lazy evaluation (legs planned, timed and verified,
+//! the chosen tours' other directions reversed and verified),
 //! the nearest-neighbour comparison, the joined trajectory verified at 1 kHz; on 1 and on 2
 //! threads (docs/BENCHMARKS.md reports the speed-up).
 #![allow(missing_docs)]
