@@ -766,20 +766,44 @@ fn with_places<R>(
         scenario: base.name.clone(),
     })?;
     let robot = Robot::from_spec(robot_spec).map_err(|e| invalid(&base, "robot", e.to_string()))?;
+    with_model(&base, &robot, |model| {
+        let places = places_of(spec, &base, &robot, model)?;
+        f(spec, &base, &robot, model, places)
+    })?
+}
+
+/// Runs `f` on the whole-arm model of the tour's scenario `base` (its obstacles, the ground
+/// touched only at home and the basket).
+fn with_model<R>(
+    base: &Scenario,
+    robot: &Robot,
+    f: impl FnOnce(&ArmModel<'_>) -> R,
+) -> Result<R, TourError> {
     let fields = run::obstacle_fields(&base.obstacles).map_err(PipelineError::from)?;
     let (keys, ground) = run::split_obstacles(&base.obstacles);
     let refs: Vec<&dyn DistanceField> = keys.iter().map(|&i| fields[i].as_ref()).collect();
-    let model = run::arm_model(&base, &robot, &refs, keys, ground)?;
-    let branch = tour_branch(&base, &robot);
+    let model = run::arm_model(base, robot, &refs, keys, ground)?;
+    Ok(f(&model))
+}
+
+/// The places of a tour: home, the basket (either out of reach or in collision is invalid
+/// input) and every ball (skipped with its reason when it cannot be picked).
+fn places_of(
+    spec: &TourSpec,
+    base: &Scenario,
+    robot: &Robot,
+    model: &ArmModel<'_>,
+) -> Result<Places, TourError> {
+    let branch = tour_branch(base, robot);
     let h = spec.approach_height;
-    let home = place(&base, &robot, &model, branch, spec.home, h)
-        .map_err(|e| invalid(&base, "task.home", format!("home: {e}")))?;
-    let basket = place(&base, &robot, &model, branch, spec.basket, h)
-        .map_err(|e| invalid(&base, "task.basket", format!("the basket: {e}")))?;
+    let home = place(base, robot, model, branch, spec.home, h)
+        .map_err(|e| invalid(base, "task.home", format!("home: {e}")))?;
+    let basket = place(base, robot, model, branch, spec.basket, h)
+        .map_err(|e| invalid(base, "task.basket", format!("the basket: {e}")))?;
     let mut skipped = Vec::new();
     let mut balls = Vec::with_capacity(spec.balls.len());
     for (i, &p) in spec.balls.iter().enumerate() {
-        match place(&base, &robot, &model, branch, p, h) {
+        match place(base, robot, model, branch, p, h) {
             Ok(pl) => balls.push(Some(pl)),
             Err(reason) => {
                 skipped.push(Skipped {
@@ -797,14 +821,13 @@ fn with_places<R>(
         .zip(&robot.max_acceleration)
         .map(|(&v, &a)| (v, a))
         .collect();
-    let places = Places {
+    Ok(Places {
         home,
         basket,
         balls,
         skipped,
         limits,
-    };
-    f(spec, &base, &robot, &model, places)
+    })
 }
 
 /// The ordering problem of a tour scenario on the legs' lower bounds ([`bound::leg`], no leg
@@ -840,8 +863,8 @@ pub fn bound_costs(
 }
 
 fn plan_tour_here(scenario: &Scenario, options: TourOptions) -> Result<TourOutcome, TourError> {
-    with_places(scenario, |spec, base, robot, model, places| {
-        plan_with(spec, base, robot, model, places, options)
+    with_places(scenario, |spec, base, robot, _, places| {
+        plan_with(spec, base, robot, places, options)
     })
 }
 
@@ -849,7 +872,6 @@ fn plan_with(
     spec: &TourSpec,
     base: &Scenario,
     robot: &Robot,
-    model: &ArmModel<'_>,
     places: Places,
     options: TourOptions,
 ) -> Result<TourOutcome, TourError> {
@@ -906,14 +928,6 @@ fn plan_with(
         total: t.total,
     };
     let tour = to_file(local);
-    let nearest = if options.order == Order::Nearest {
-        Some(tour.clone())
-    } else {
-        match lazy.order(&kept, Order::Nearest, options.seed)? {
-            Ordered::Tour(t, _) => Some(to_file(t)),
-            Ordered::Stuck(..) => None,
-        }
-    };
     let legs: Vec<Leg> = legs_of(&tour.trips)
         .into_iter()
         .map(|(from, to)| Leg {
@@ -927,7 +941,27 @@ fn plan_with(
                 && lazy.reversed.contains_key(&lazy.key(from, to)),
         })
         .collect();
-    let joined = join::join(base, robot, model, &lazy.home.q, &legs, spec.dwell)?;
+    // The nearest-neighbour comparison and the joined trajectory's verification (serial,
+    // at the file's rate) are independent: with two threads or more they run side by side
+    // (the arm model is not `Sync`, so the verification builds its own).
+    let q_home = lazy.home.q.clone();
+    let (nearest, joined) = rayon::join(
+        || -> Result<Option<Tour>, TourError> {
+            if options.order == Order::Nearest {
+                return Ok(Some(tour.clone()));
+            }
+            Ok(match lazy.order(&kept, Order::Nearest, options.seed)? {
+                Ordered::Tour(t, _) => Some(to_file(t)),
+                Ordered::Stuck(..) => None,
+            })
+        },
+        || {
+            with_model(base, robot, |model| {
+                join::join(base, robot, model, &q_home, &legs, spec.dwell)
+            })?
+        },
+    );
+    let (nearest, joined) = (nearest?, joined?);
     Ok(TourOutcome {
         pairs: Lazy::pairs(&kept).len(),
         leg_times: lazy.known_times(&Lazy::pairs(&kept)),
