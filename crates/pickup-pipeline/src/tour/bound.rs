@@ -57,14 +57,14 @@ pub fn between_speeds(d: f64, u: f64, w: f64, v: f64, a: f64) -> f64 {
 /// Largest speed (rad/s) along a direction at which a joint can arrive at time `t` (s) after
 /// starting at rest, having moved `d` (rad, signed along that direction), with speed `v` and
 /// acceleration `a`: the bang-bang motion that first accelerates against the direction, then
-/// along it (`x(t) = d` fixes the switch), `a (2 sqrt(d / a + t² / 2) - t)`, at most `v`.
-/// It grows with `d`, so a joint that moves against the direction (`d < 0`) arrives no faster
-/// than one that returns to its start (`d = 0`: `(√2 - 1) a t`), which is what is returned
-/// for `d < 0`. It grows with `t` by at most `(√2 - 1) a < a` per second (for `d >= 0`; it
-/// is `(√2 - 1) a t` below 0), which is what [`leg`]'s argument needs.
+/// along it (`x(t) = d` fixes the switch), `a (2 S - t)` with `S = sqrt(d / a + t² / 2)`, at
+/// most `v`, and 0 where that is negative (a joint arriving against the direction is no
+/// faster along it than one at rest). A joint back at its start (`d = 0`) arrives at at most
+/// `(√2 - 1) a t`. Where it is positive (`S > t / 2`) it grows with `t` by
+/// `a (t / S - 1) < a` per second, which is what [`leg`]'s argument needs.
 #[must_use]
 pub fn arrival_speed(d: f64, t: f64, v: f64, a: f64) -> f64 {
-    let s = (d.max(0.0) / a + 0.5 * t * t).sqrt();
+    let s = (d / a + 0.5 * t * t).max(0.0).sqrt();
     (a * (2.0 * s - t)).clamp(0.0, v)
 }
 
@@ -102,7 +102,8 @@ pub fn through(xs: &[f64], v: f64, a: f64) -> f64 {
 /// move) in `t1`, and leaving at at most `w(t3)`, the same of its descent run backwards
 /// (`b - b_up` along the middle move, in `t3`) ([`between_speeds`]). A joint that does not
 /// move in the lift (the base joint under a vertical lift) enters at at most
-/// `(√2 - 1) a t1`: it must be back at its start at `t1`. `t1 + t2` grows with `t1`: a
+/// `(√2 - 1) a t1`: it must be back at its start at `t1`; one that moved against its middle
+/// move enters slower still. `t1 + t2` grows with `t1`: a
 /// faster entry saves at most `1/a` s per rad/s ([`between_speeds`]' slope in its entry
 /// speed is at least `-1/a`), and `u` grows by at most `a` per second of `t1`; the same for
 /// `t3`; so `L1 + L3 + ` the slowest joint's middle time at `t1 = L1`, `t3 = L3` holds. Both
@@ -167,8 +168,14 @@ mod tests {
         let (v, a, t) = (10.0, 2.0, 0.5);
         let back = (2f64.sqrt() - 1.0) * a * t;
         assert!((arrival_speed(0.0, t, v, a) - back).abs() < 1e-12);
-        // Against the direction: no faster than returning to the start.
-        assert!((arrival_speed(-0.1, t, v, a) - back).abs() < 1e-12);
+        // Against the direction: slower than returning to the start, 0 from a quarter of
+        // the full-acceleration distance on (S = t / 2).
+        let d = -0.1 * a * t * t;
+        let want = a * (2.0 * (d / a + 0.5 * t * t).sqrt() - t);
+        assert!(want > 0.0 && want < back);
+        assert!((arrival_speed(d, t, v, a) - want).abs() < 1e-12);
+        assert!(arrival_speed(-0.25 * a * t * t, t, v, a).abs() < 1e-12);
+        assert!(arrival_speed(-a * t * t, t, v, a).abs() < 1e-12);
         // Full acceleration all along: a t.
         assert!((arrival_speed(0.5 * a * t * t, t, v, a) - a * t).abs() < 1e-12);
         // The speed limit caps it.
