@@ -158,6 +158,23 @@ fn optimal_order_equals_brute_force_and_the_lazy_evaluation_plans_fewer_legs() {
         all.pairs - 1,
         "every pair but basket -> home (one place)"
     );
+    // Each unordered pair is planned once (home is the basket here): basket <-> ball and
+    // ball <-> ball; the other direction is its verified time reverse.
+    let n = BALLS.len();
+    assert_eq!(all.legs_planned, n + n * (n - 1) / 2);
+    // The lower bounds are admissible: no leg planned (or reversed) is faster.
+    let (kept, _, bounds) = tour::bound_costs(&s).expect("bounds");
+    let local = |node: Node| match node {
+        Node::Ball(i) => Node::Ball(kept.iter().position(|&k| k == i).expect("kept")),
+        other => other,
+    };
+    for (&(a, b), &t) in &all.leg_times {
+        let bound = bounds.cost(local(a), local(b)).expect("bound");
+        assert!(
+            bound <= t,
+            "leg {a} -> {b}: bound {bound} s above its time {t} s"
+        );
+    }
     let best = brute_force(BALLS.len(), 2, 0.2, &all.leg_times);
     assert!(
         (all.tour.total - best).abs() < 1e-9,
@@ -260,6 +277,17 @@ fn joined_trajectory_is_verified_at_every_sample() {
             .expect("json");
     assert_eq!(report["verification"]["verified"], true);
     assert_eq!(report["status"], "verified");
+    // The legs into the basket run the basket -> ball plans backwards: the checks below
+    // re-check reversed legs sample by sample.
+    let reversed = report["legs"]
+        .as_array()
+        .expect("legs")
+        .iter()
+        .filter(|l| l["reversed"] == true)
+        .count();
+    assert!(reversed > 0, "no reversed leg in {report}");
+    // Counted over both orders evaluated (the nearest-neighbour comparison's too).
+    assert!(report["legs_reversed"].as_u64() >= Some(reversed as u64));
     for name in ["tour.svg", "report.html"] {
         assert!(out.join(name).is_file(), "{name}");
     }
