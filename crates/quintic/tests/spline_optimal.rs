@@ -229,3 +229,74 @@ fn a_seed_through_the_obstacle_or_a_broken_coupling_is_an_error() {
         Err(QuinticError::SeedInfeasible { .. })
     ));
 }
+
+#[test]
+fn a_stalled_stage_stops_early_within_one_percent_of_the_patient_run() {
+    let points = waypoints();
+    let lim = limits(2);
+    let run = |stall_tolerance: f64| {
+        let mut certify = |s: &Spline| certified_clear(s, &DISC, 2.0);
+        let options = OptimalOptions {
+            clearance_margin: MARGIN,
+            stall_tolerance,
+            ..OptimalOptions::default()
+        };
+        quintic::optimal(&points, &lim, &DISC, &[], &options, &mut certify).unwrap()
+    };
+    let patient = run(0.0);
+    let stalling = run(OptimalOptions::default().stall_tolerance);
+    // Independently certified, both of them.
+    assert!(certified_clear(&patient, &DISC, 2.0));
+    assert!(certified_clear(&stalling, &DISC, 2.0));
+    // Fewer subproblems (the patient run crawls at the end of each stage), and a total
+    // within 1 % of the patient run's (each stage may stop a little early; the knot
+    // insertion then starts from there).
+    assert!(
+        stalling.report().iterations < patient.report().iterations,
+        "{:?} vs {:?}",
+        stalling.report(),
+        patient.report()
+    );
+    let (a, b) = (stalling.total_duration(), patient.total_duration());
+    assert!(a <= b * (1.0 + 1e-2), "stalling {a} s vs patient {b} s");
+    eprintln!(
+        "stalling {a:.5} s in {} subproblems, patient {b:.5} s in {}",
+        stalling.report().iterations,
+        patient.report().iterations
+    );
+}
+
+#[test]
+fn stall_options_out_of_range_are_typed_errors() {
+    let mut yes = |_: &Spline| true;
+    for (options, field) in [
+        (
+            OptimalOptions {
+                stall_iterations: 0,
+                ..OptimalOptions::default()
+            },
+            "stall_iterations",
+        ),
+        (
+            OptimalOptions {
+                stall_tolerance: 1.0,
+                ..OptimalOptions::default()
+            },
+            "stall_tolerance",
+        ),
+        (
+            OptimalOptions {
+                stall_tolerance: f64::NAN,
+                ..OptimalOptions::default()
+            },
+            "stall_tolerance",
+        ),
+    ] {
+        let err =
+            quintic::optimal(&waypoints(), &limits(2), &DISC, &[], &options, &mut yes).unwrap_err();
+        assert!(
+            matches!(err, QuinticError::InvalidOption { field: f, .. } if f == field),
+            "{err:?}"
+        );
+    }
+}

@@ -41,7 +41,11 @@
 //! [`OptimalOptions::knot_gain`]) and [`OptimalOptions::max_knots`] allows, it splits the
 //! [`OptimalOptions::knots_per_stage`] longest pieces at their middles (exactly: a quintic
 //! split at an interior time is the two quintics of its states there) and runs again. The
-//! result is the fastest certified motion seen, so never slower than any seed. Bounded by
+//! result is the fastest certified motion seen (the last stage's too, when it gained less
+//! than `knot_gain`), so never slower than any seed. A stage stops when its total gained
+//! less than [`OptimalOptions::stall_tolerance`] over the last
+//! [`OptimalOptions::stall_iterations`] subproblems (on experiment 2 the 3-knot stage
+//! otherwise crawls 130 subproblems at a relative 1e-6 each). Bounded by
 //! [`OptimalOptions::max_total_iterations`] subproblems and the optional
 //! [`OptimalOptions::max_wall_time`]; deterministic without the latter.
 
@@ -153,6 +157,12 @@ pub struct OptimalOptions {
     /// Least relative gain of the total time for which knot insertion goes on (in
     /// [0, 1)); default 2e-3.
     pub knot_gain: f64,
+    /// A stage stops ([`StopReason::Stalled`]) when its total decreased by less than this
+    /// relative amount over the last [`OptimalOptions::stall_iterations`] subproblems (in
+    /// [0, 1); 0 never stops on a stall); default 1e-4.
+    pub stall_tolerance: f64,
+    /// The window of [`OptimalOptions::stall_tolerance`], in subproblems (>= 1); default 10.
+    pub stall_iterations: usize,
     /// Bound on subproblems over all seeds and stages (>= 1); default 600.
     pub max_total_iterations: usize,
     /// Optional wall-clock budget of the whole optimisation (the result then depends on the
@@ -173,6 +183,8 @@ impl Default for OptimalOptions {
             max_knots: 9,
             knots_per_stage: 2,
             knot_gain: 2e-3,
+            stall_tolerance: 1e-4,
+            stall_iterations: 10,
             max_total_iterations: 600,
             max_wall_time: None,
         }
@@ -254,6 +266,9 @@ impl OptimalOptions {
         if self.max_total_iterations == 0 {
             return Err(bad("max_total_iterations", 0, ">= 1"));
         }
+        if self.stall_iterations == 0 {
+            return Err(bad("stall_iterations", 0, ">= 1"));
+        }
         for (field, value, ok, requirement) in [
             (
                 "clearance_margin",
@@ -277,6 +292,12 @@ impl OptimalOptions {
                 "knot_gain",
                 self.knot_gain,
                 (0.0..1.0).contains(&self.knot_gain),
+                "in [0, 1)",
+            ),
+            (
+                "stall_tolerance",
+                self.stall_tolerance,
+                (0.0..1.0).contains(&self.stall_tolerance),
                 "in [0, 1)",
             ),
         ] {
@@ -700,7 +721,18 @@ impl Run<'_, '_> {
             .map(|values| minima_of(&values))
             .unwrap_or_default();
         let mut rho = opts.initial_trust_radius;
+        let mut totals = vec![current.total()];
+        let (window, gain) = (self.options.stall_iterations, self.options.stall_tolerance);
         for _ in 0..budget.min(opts.max_iterations) {
+            if let Some(&before) = totals
+                .len()
+                .checked_sub(window + 1)
+                .and_then(|k| totals.get(k))
+                && before - current.total() < gain * before
+            {
+                self.report.stop = StopReason::Stalled;
+                break;
+            }
             if self.out_of_time() {
                 self.report.stop = StopReason::WallTimeLimit;
                 break;
@@ -728,6 +760,7 @@ impl Run<'_, '_> {
             ) else {
                 self.report.solver_failures += 1;
                 rho *= super::REJECT_FACTOR;
+                totals.push(current.total());
                 continue;
             };
             if step.predicted < opts.tolerance {
@@ -758,6 +791,7 @@ impl Run<'_, '_> {
                 }
                 None => rho *= super::REJECT_FACTOR,
             }
+            totals.push(current.total());
         }
         history
     }
@@ -937,12 +971,14 @@ pub fn optimal(
             break;
         };
         let next = run.descend(split);
-        // More knots only where they pay.
+        // Every certified gain is kept; more knots only where they pay.
         let gain = (current.total() - next.total()) / current.total();
+        if next.total() < current.total() {
+            current = next;
+        }
         if gain < options.knot_gain {
             break;
         }
-        current = next;
     }
     if current.total() < best.total() {
         best = current;
