@@ -11,8 +11,18 @@
 //! over pieces and obstacles, so it is not smooth where the closest pair changes; the
 //! optimiser only linearises it locally and certifies every step with the pipeline's own
 //! verification.
+//!
+//! Readings and gradients are cached per configuration (bit-exact, bounded): a rejected
+//! step's next subproblem linearises at the same iterate. The gradient is the active
+//! reading's alone: for an obstacle against a piece, the envelope gradient (the field's
+//! gradient at the closest point times that point's velocity in joint space, by forward
+//! kinematics only), instead of central differences of ten whole-arm readings.
 
 use std::cell::RefCell;
+use std::collections::HashMap;
+
+use apf_plan::DistanceField;
+use apf_plan::certify::segment_minimum;
 
 use glam::DVec3;
 use quintic::spline::GRADIENT_STEP;
@@ -29,6 +39,11 @@ pub struct ArmClearance<'a> {
     points: RefCell<Vec<DVec3>>,
     /// A tool path (m) and the tolerance (m) the tool must stay within of it, if any.
     band: Option<(Vec<DVec3>, f64)>,
+    /// Readings already computed, by configuration (the optimiser asks again for the
+    /// same ones: a rejected step's next subproblem linearises at the same iterate).
+    clearances: RefCell<HashMap<Vec<u64>, f64>>,
+    /// Gradients already computed, by configuration.
+    gradients: RefCell<HashMap<Vec<u64>, Vec<f64>>>,
 }
 
 impl std::fmt::Debug for ArmClearance<'_> {
@@ -47,6 +62,8 @@ impl<'a> ArmClearance<'a> {
             model,
             points: RefCell::new(Vec::new()),
             band: None,
+            clearances: RefCell::new(HashMap::new()),
+            gradients: RefCell::new(HashMap::new()),
         }
     }
 
@@ -55,6 +72,8 @@ impl<'a> ArmClearance<'a> {
     /// the arm's and `tolerance - distance` (m). `None` leaves it as it is.
     #[must_use]
     pub fn with_path_band(self, band: Option<(Vec<DVec3>, f64)>) -> Self {
+        self.clearances.borrow_mut().clear();
+        self.gradients.borrow_mut().clear();
         Self { band, ..self }
     }
 }
@@ -85,7 +104,63 @@ impl ConfigConstraint for ArmClearance<'_> {
 
     /// The worst reading against its requirement (m); `+inf` for a scene with nothing to
     /// hit, `-inf` where the kinematics reject `q`.
+    /// Cached per configuration (bit-exact), [`CACHE_CAPACITY`] entries.
     fn clearance(&self, q: &[f64]) -> f64 {
+        if let Some(&c) = self.clearances.borrow().get(&key(q)) {
+            return c;
+        }
+        let c = self.evaluate(q);
+        let mut cache = self.clearances.borrow_mut();
+        if cache.len() >= CACHE_CAPACITY {
+            cache.clear();
+        }
+        cache.insert(key(q), c);
+        c
+    }
+
+    /// Where the worst reading is an obstacle against one arm piece: the envelope gradient
+    /// of that piece's reading, `∇d(p*) · ∂p*/∂q`, with `p*` the closest point of the piece
+    /// (its fraction along the piece held, as the minimum over the piece allows: the
+    /// derivative of a minimum is the derivative at the minimiser) and `∂p*/∂q` by central
+    /// differences of the arm's polyline (forward kinematics only, no distance). Otherwise
+    /// (ground, self-collision, path band) central differences of the whole clearance.
+    fn gradient(&self, q: &[f64], out: &mut [f64]) {
+        if let Some(g) = self.gradients.borrow().get(&key(q)) {
+            out.copy_from_slice(g);
+            return;
+        }
+        if !self.active_gradient(q, out) {
+            self.whole_gradient(q, out);
+        }
+        let mut cache = self.gradients.borrow_mut();
+        if cache.len() >= CACHE_CAPACITY {
+            cache.clear();
+        }
+        cache.insert(key(q), out.to_vec());
+    }
+}
+
+/// The reading whose gradient [`ArmClearance::active_gradient`] takes.
+#[derive(Clone, Copy)]
+enum Active {
+    /// One of the arm's readings ([`crate::arm::ArmCheck::worst`]).
+    Arm(Contact),
+    /// The path band.
+    Band,
+}
+
+/// Entries of each cache of [`ArmClearance`] before it is emptied (bounds its memory).
+pub const CACHE_CAPACITY: usize = 4096;
+
+/// A configuration as a cache key: the bits of its angles (the same configuration, to the
+/// last bit, gives the same reading).
+fn key(q: &[f64]) -> Vec<u64> {
+    q.iter().map(|x| x.to_bits()).collect()
+}
+
+impl ArmClearance<'_> {
+    /// [`ConfigConstraint::clearance`] without the cache.
+    fn evaluate(&self, q: &[f64]) -> f64 {
         let mut points = self.points.borrow_mut();
         if self.model.points_into(q, &mut points).is_err() {
             return f64::NEG_INFINITY;
@@ -98,52 +173,132 @@ impl ConfigConstraint for ArmClearance<'_> {
         arm.min(self.band_reading(&points))
     }
 
-    /// Central differences of the active reading only: where the worst reading is an
-    /// obstacle against one arm piece, the reading of that piece alone (one capsule instead
-    /// of the whole arm, the same value near `q`); otherwise the whole clearance.
-    fn gradient(&self, q: &[f64], out: &mut [f64]) {
-        let piece = {
-            let mut points = self.points.borrow_mut();
-            if self.model.points_into(q, &mut points).is_err() {
-                out.iter_mut().for_each(|o| *o = 0.0);
-                return;
-            }
-            let worst = self
-                .model
-                .check_points(&points)
-                .worst(self.model.clearance());
-            match worst {
-                Some((value, r)) if value <= self.band_reading(&points) => match r.contact {
-                    Contact::Obstacle { piece: Some(k), .. } => Some(k),
-                    _ => None,
-                },
-                _ => None,
-            }
+    /// The gradient of the active reading into `out` (see [`ConfigConstraint::gradient`]):
+    /// the envelope gradient for an obstacle against a piece, central differences of the
+    /// ground, self-collision or band reading alone otherwise (forward kinematics and that
+    /// one reading, no obstacle distances); `false` when the kinematics fail or nothing is
+    /// active.
+    fn active_gradient(&self, q: &[f64], out: &mut [f64]) -> bool {
+        let mut points = self.points.borrow_mut();
+        if self.model.points_into(q, &mut points).is_err() {
+            return false;
+        }
+        let band = self.band_reading(&points);
+        let arm = self
+            .model
+            .check_points(&points)
+            .worst(self.model.clearance());
+        let active = match arm {
+            Some((value, reading)) if value <= band => Active::Arm(reading.contact),
+            _ if band.is_finite() => Active::Band,
+            _ => return false,
         };
-        let reading = |x: &[f64]| -> f64 {
-            let Some(k) = piece else {
-                return self.clearance(x);
+        let count = points.len();
+        let mut x = q.to_vec();
+        let mut moved = Vec::with_capacity(count);
+        if let Active::Arm(Contact::Obstacle { piece: Some(k), .. }) = active {
+            let Some((a, b)) = points.get(k).zip(points.get(k + 1)) else {
+                return false;
             };
-            let mut points = self.points.borrow_mut();
-            if self.model.points_into(x, &mut points).is_err() {
-                return f64::NEG_INFINITY;
+            let Some((field, fraction, at)) = closest_field(self.model.obstacles(), *a, *b) else {
+                return false;
+            };
+            let normal = field.gradient(at);
+            if !normal.is_finite() {
+                return false;
             }
-            points
-                .get(k..k + 2)
-                .and_then(|capsule| self.model.obstacle_reading(capsule))
-                .map_or(f64::INFINITY, |r| r.value - self.model.clearance())
+            for (j, o) in out.iter_mut().enumerate() {
+                let step = GRADIENT_STEP * q[j].abs().max(1.0);
+                let mut ends = [DVec3::ZERO; 2];
+                for (end, sign) in ends.iter_mut().zip([1.0, -1.0]) {
+                    x[j] = q[j] + sign * step;
+                    if self.model.points_into(&x, &mut moved).is_err() || moved.len() != count {
+                        return false;
+                    }
+                    *end = moved[k].lerp(moved[k + 1], fraction);
+                }
+                x[j] = q[j];
+                *o = normal.dot(ends[0] - ends[1]) / (2.0 * step);
+            }
+            return true;
+        }
+        let reading = |points: &[DVec3]| -> f64 {
+            match active {
+                Active::Band => self.band_reading(points),
+                Active::Arm(Contact::Ground { .. } | Contact::Tip) => self
+                    .model
+                    .ground_reading(points)
+                    .map_or(f64::NAN, |r| r.value),
+                Active::Arm(Contact::SelfPair { .. }) => self
+                    .model
+                    .self_reading(points)
+                    .map_or(f64::NAN, |r| r.value),
+                // An obstacle against the tool point alone: the whole obstacle reading.
+                Active::Arm(Contact::Obstacle { .. }) => self
+                    .model
+                    .obstacle_reading(points)
+                    .map_or(f64::NAN, |r| r.value),
+            }
         };
+        for (j, o) in out.iter_mut().enumerate() {
+            let step = GRADIENT_STEP * q[j].abs().max(1.0);
+            let mut values = [0.0; 2];
+            for (v, sign) in values.iter_mut().zip([1.0, -1.0]) {
+                x[j] = q[j] + sign * step;
+                if self.model.points_into(&x, &mut moved).is_err() || moved.len() != count {
+                    return false;
+                }
+                *v = reading(&moved);
+            }
+            x[j] = q[j];
+            *o = (values[0] - values[1]) / (2.0 * step);
+        }
+        out.iter().all(|g| g.is_finite())
+    }
+
+    /// Central differences of the whole clearance into `out`.
+    fn whole_gradient(&self, q: &[f64], out: &mut [f64]) {
         let mut x = q.to_vec();
         for (j, o) in out.iter_mut().enumerate() {
             let step = GRADIENT_STEP * q[j].abs().max(1.0);
             x[j] = q[j] + step;
-            let up = reading(&x);
+            let up = self.evaluate(&x);
             x[j] = q[j] - step;
-            let down = reading(&x);
+            let down = self.evaluate(&x);
             x[j] = q[j];
             *o = (up - down) / (2.0 * step);
         }
     }
+}
+
+/// The obstacle closest to the segment `a`-`b` (m), with the fraction along the segment
+/// and the point where its minimum lies; `None` without obstacles. Fields are minimised
+/// nearest Lipschitz bound first (`d(middle) - L |b - a| / 2`) and skipped once their bound
+/// cannot beat the best so far.
+fn closest_field<'f>(
+    fields: &[&'f dyn DistanceField],
+    a: DVec3,
+    b: DVec3,
+) -> Option<(&'f dyn DistanceField, f64, DVec3)> {
+    let half = 0.5 * (b - a).length();
+    let middle = a.lerp(b, 0.5);
+    let mut order: Vec<(f64, usize)> = fields
+        .iter()
+        .enumerate()
+        .map(|(i, f)| (f.distance(middle) - f.lipschitz() * half, i))
+        .collect();
+    order.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut best: Option<(f64, usize, f64, DVec3)> = None;
+    for (bound, i) in order {
+        if best.is_some_and(|b| bound >= b.0) {
+            break;
+        }
+        let m = segment_minimum(fields[i], a, b);
+        if best.is_none_or(|b| m.minimum < b.0) {
+            best = Some((m.minimum, i, m.fraction, m.point));
+        }
+    }
+    best.map(|(_, i, fraction, point)| (fields[i], fraction, point))
 }
 
 impl ArmClearance<'_> {
@@ -209,8 +364,28 @@ mod tests {
     use apf_plan::{Cylinder, DistanceField, Sphere};
     use dh_kin::PitchYawTarget;
 
+    /// `c.gradient` at `q` against central differences of the whole clearance, written out
+    /// here (independent of the active-reading shortcut), and not zero.
+    fn assert_gradient_matches_central_differences(c: &ArmClearance<'_>, q: [f64; 5]) {
+        let mut fast = [0.0; 5];
+        c.gradient(&q, &mut fast);
+        for j in 0..5 {
+            let h = 1e-6;
+            let (mut up, mut down) = (q, q);
+            up[j] += h;
+            down[j] -= h;
+            let fd = (c.clearance(&up) - c.clearance(&down)) / (2.0 * h);
+            assert!(
+                (fast[j] - fd).abs() <= 1e-6 * (1.0 + fd.abs()),
+                "joint {j}: {} vs {fd}",
+                fast[j]
+            );
+        }
+        assert!(fast.iter().any(|g| g.abs() > 1e-3), "{fast:?}");
+    }
+
     #[test]
-    fn clearance_is_the_worst_reading_against_the_requirement() {
+    fn clearance_is_the_worst_reading_against_the_requirement_and_cached_bit_for_bit() {
         let robot = Robot::from_spec(&crate::scenario::RobotSpec::paper()).unwrap();
         let pole = Cylinder::new(DVec3::new(0.53, 0.10, 0.20), 0.01, 0.40).unwrap();
         let fields: Vec<&dyn DistanceField> = vec![&pole];
@@ -222,8 +397,17 @@ mod tests {
             .unwrap()[0]
             .q;
         let direct = model.check(&q).unwrap().worst(0.002).unwrap().0;
-        // The same computation: bit-identical.
+        // The same computation: bit-identical, and so is the cached second reading.
         assert_eq!(c.clearance(&q).to_bits(), direct.to_bits());
+        assert_eq!(c.clearance(&q).to_bits(), direct.to_bits());
+        // A cached gradient is the fresh one, bit for bit.
+        let (mut first, mut again, mut fresh) = ([0.0; 5], [0.0; 5], [0.0; 5]);
+        c.gradient(&q, &mut first);
+        c.gradient(&q, &mut again);
+        ArmClearance::new(&model).gradient(&q, &mut fresh);
+        let bits = |g: [f64; 5]| g.map(f64::to_bits);
+        assert_eq!(bits(first), bits(again));
+        assert_eq!(bits(first), bits(fresh));
         // Independently: the tool point alone is farther than the arm's worst reading.
         let tip = robot.tool_position(&q).unwrap();
         assert!(pole.distance(tip) - 0.002 >= c.clearance(&q) - 1e-12);
@@ -246,12 +430,7 @@ mod tests {
         // inside one piece, where the clearance is smooth. (At a point shared by two pieces,
         // or along a piece parallel to a pole, the minimum over pieces has a kink and no
         // gradient to compare.)
-        let free: Vec<&dyn DistanceField> = Vec::new();
-        let mut points = Vec::new();
-        ArmModel::new(robot.chain(), &free, 0.0, 0.0)
-            .unwrap()
-            .points_into(&q, &mut points)
-            .unwrap();
+        let points = robot.chain().link_points(&q).unwrap();
         let (a, b) = (points[2], points[3]);
         let side = (b - a).cross(DVec3::Z).normalize();
         let ball = Sphere::new(a.lerp(b, 0.5) + side * 0.03, 0.02).unwrap();
@@ -269,22 +448,36 @@ mod tests {
             let other = model.obstacle_reading(&points[k..k + 2]).unwrap().value;
             assert!(other > worst.0 + 1e-3, "piece {k}: {other} vs {}", worst.0);
         }
-        let mut fast = [0.0; 5];
-        c.gradient(&q, &mut fast);
-        // Independently: central differences of the whole clearance, written out here.
-        for j in 0..5 {
-            let h = 1e-6;
-            let (mut up, mut down) = (q, q);
-            up[j] += h;
-            down[j] -= h;
-            let fd = (c.clearance(&up) - c.clearance(&down)) / (2.0 * h);
-            assert!(
-                (fast[j] - fd).abs() <= 1e-6 * (1.0 + fd.abs()),
-                "joint {j}: {} vs {fd}",
-                fast[j]
-            );
-        }
-        assert!(fast.iter().any(|g| g.abs() > 1e-3), "{fast:?}");
+        assert_gradient_matches_central_differences(&c, q);
+    }
+
+    #[test]
+    fn the_ground_reading_gradient_matches_central_differences_of_the_whole_clearance() {
+        let robot = Robot::from_spec(&crate::scenario::RobotSpec::paper()).unwrap();
+        let q = [0.3, -0.2, 0.9, -0.7, 0.3];
+        let points = robot.chain().link_points(&q).unwrap();
+        // The ground 1 cm below the lowest point past the shoulder, the ends far away: no
+        // obstacle, so the ground (a piece's end or the tip) is the worst reading, linear in
+        // heights.
+        let lowest = points[2..]
+            .iter()
+            .map(|p| p.z)
+            .fold(f64::INFINITY, f64::min);
+        let far = DVec3::new(10.0, 10.0, 0.0);
+        let free: Vec<&dyn DistanceField> = Vec::new();
+        let model = ArmModel::new(robot.chain(), &free, 0.005, 0.002)
+            .unwrap()
+            .with_ground(crate::arm::Ground {
+                height: lowest - 0.01,
+                ends: [far, far],
+            })
+            .unwrap();
+        let worst = model.check(&q).unwrap().worst(0.002).unwrap();
+        assert!(
+            matches!(worst.1.contact, Contact::Ground { .. } | Contact::Tip),
+            "{worst:?}"
+        );
+        assert_gradient_matches_central_differences(&ArmClearance::new(&model), q);
     }
 
     #[test]
