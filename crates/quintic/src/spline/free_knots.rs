@@ -27,7 +27,11 @@
 //! 1. rest-to-rest through the waypoints (keeps every coupling; where it is not clear,
 //!    the bent straight line (3.) is the only seed, and neither clearing is an error);
 //! 2. the fixed-knot optimum of [`super::smooth`] through the waypoints, its knot velocities
-//!    and accelerations projected onto the couplings' null space and time-scaled;
+//!    and accelerations projected onto the couplings' null space and time-scaled: a seed
+//!    only where the bent line (3.) does not clear; otherwise it is tried at the end, so
+//!    that the result is never slower than it, unless the result is already faster than
+//!    any motion through the waypoints can be (each joint's travel along them, `Σ |Δq_j|`,
+//!    takes at least its bang-bang time);
 //! 3. the straight joint line from the first to the last waypoint (one rest-to-rest piece
 //!    split at equal times), **bent** where it is not clear: each interior knot is pushed
 //!    along the clearance gradient (projected onto the couplings) by the deficit of its
@@ -36,9 +40,11 @@
 //!    interior knots (states of the motion at equal time fractions; the Hermite pieces
 //!    between them follow it closely, not exactly).
 //!
-//! The programme runs from each coarse seed (3-4) with `initial_knots` interior knots and
-//! keeps the best; then, while it pays (a relative gain of at least
-//! [`OptimalOptions::knot_gain`]) and [`OptimalOptions::max_knots`] allows, it splits the
+//! The programme runs from the faster coarse seed (3-4) with `initial_knots` interior knots
+//! (on experiment 3 and the arm study's scenes where both cleared, the faster start also
+//! ended its stage ahead; running both cost a third of the subproblems); then, while it
+//! pays (a relative gain of at least [`OptimalOptions::knot_gain`]) and
+//! [`OptimalOptions::max_knots`] allows, it splits the
 //! [`OptimalOptions::knots_per_stage`] longest pieces at their middles (exactly: a quintic
 //! split at an interior time is the two quintics of its states there) and runs again. The
 //! result is the fastest certified motion seen (the last stage's too, when it gained less
@@ -161,7 +167,7 @@ pub struct OptimalOptions {
     /// relative amount over the last [`OptimalOptions::stall_iterations`] subproblems (in
     /// [0, 1); 0 never stops on a stall); default 1e-4.
     pub stall_tolerance: f64,
-    /// The window of [`OptimalOptions::stall_tolerance`], in subproblems (>= 1); default 10.
+    /// The window of [`OptimalOptions::stall_tolerance`], in subproblems (>= 1); default 6.
     pub stall_iterations: usize,
     /// Bound on subproblems over all seeds and stages (>= 1); default 600.
     pub max_total_iterations: usize,
@@ -184,7 +190,7 @@ impl Default for OptimalOptions {
             knots_per_stage: 2,
             knot_gain: 2e-3,
             stall_tolerance: 1e-4,
-            stall_iterations: 10,
+            stall_iterations: 6,
             max_total_iterations: 600,
             max_wall_time: None,
         }
@@ -405,6 +411,25 @@ fn minima_of(profile: &[Vec<f64>]) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// A lower bound (s) of every motion through `waypoints` in order, at rest at both ends,
+/// under `limits`: joint `j` travels at least `S_j = Σ_i |q_j(i+1) - q_j(i)|`, and its
+/// travelled distance `s(t) = ∫ |q_j'|` starts and ends at rest with `s' <= vmax`,
+/// `|s''| <= amax`, so it needs at least the bang-bang time of `S_j`; the slowest joint's.
+/// 0 where a bound cannot be formed (so that nothing is skipped on it).
+fn through_waypoints_bound(waypoints: &[Vec<f64>], limits: &[Limits]) -> f64 {
+    limits
+        .iter()
+        .enumerate()
+        .map(|(j, l)| {
+            let travel: f64 = waypoints
+                .windows(2)
+                .map(|w| (w[1][j] - w[0][j]).abs())
+                .sum();
+            crate::rest_to_rest::bang_bang_time(travel, l).unwrap_or(0.0)
+        })
+        .fold(0.0, f64::max)
+}
+
 /// The spline of an iterate whose knots may have moved (the knots are its waypoints).
 fn spline_of(
     it: &Iterate,
@@ -576,6 +601,32 @@ impl Run<'_, '_> {
     fn accept(&mut self, it: &Iterate) -> Option<Iterate> {
         let next = self.sampled(it)?;
         self.certifies(&next).then_some(next)
+    }
+
+    /// The fixed-knot optimum of [`super::smooth`] through `distinct` (more than two
+    /// waypoints), its knot velocities and accelerations projected onto the couplings
+    /// (positions keep them already), on the pieces of `rest`, accepted like a step.
+    fn fixed_knot_seed(&mut self, distinct: &[Vec<f64>], rest: &Iterate) -> Option<Iterate> {
+        if distinct.len() <= 2 {
+            return None;
+        }
+        let fixed = super::smooth(distinct, self.limits, &self.options.spline).ok()?;
+        let null = NullSpace::new(self.couplings);
+        let mut seed = rest.clone();
+        seed.h = fixed
+            .trajectory()
+            .segments()
+            .iter()
+            .map(|s| s.duration())
+            .collect();
+        seed.v = fixed.velocities().iter().flatten().copied().collect();
+        seed.a = fixed.accelerations().iter().flatten().copied().collect();
+        seed.v.chunks_mut(rest.dof).for_each(|x| null.project(x));
+        seed.a.chunks_mut(rest.dof).for_each(|x| null.project(x));
+        if !self.keeps_couplings(&seed) {
+            return None;
+        }
+        self.accept(&seed)
     }
 
     /// The couplings' residual of every knot of `it` within the tolerance (positions with
@@ -896,26 +947,24 @@ pub fn optimal(
             line
         }
     };
-    // The fixed-knot optimum, its velocities and accelerations projected onto the
-    // couplings (positions keep them already).
-    if distinct.len() > 2
+    // The straight line bent, a coarse seed (where the motion through the waypoints is
+    // clear; otherwise it is `best` already).
+    let knots = options.initial_knots;
+    let line = if rest_ok.is_some() {
+        run.bent_line(&rest, knots)
+            .filter(|l| run.keeps_couplings(l))
+            .and_then(|l| run.accept(&l))
+    } else {
+        None
+    };
+    // The fixed-knot optimum (`smooth`): a seed where no bent line clears; otherwise only
+    // at the end, where the result could be slower than it.
+    let mut fixed_tried = false;
+    if line.is_none()
         && let Some(rest) = &rest_ok
-        && let Ok(fixed) = super::smooth(&distinct, limits, &options.spline)
     {
-        let null = NullSpace::new(couplings);
-        let mut seed = rest.clone();
-        seed.h = fixed
-            .trajectory()
-            .segments()
-            .iter()
-            .map(|s| s.duration())
-            .collect();
-        seed.v = fixed.velocities().iter().flatten().copied().collect();
-        seed.a = fixed.accelerations().iter().flatten().copied().collect();
-        seed.v.chunks_mut(dof).for_each(|x| null.project(x));
-        seed.a.chunks_mut(dof).for_each(|x| null.project(x));
-        if run.keeps_couplings(&seed)
-            && let Some(seed) = run.accept(&seed)
+        fixed_tried = true;
+        if let Some(seed) = run.fixed_knot_seed(&distinct, rest)
             && seed.total() < best.total()
         {
             best = seed;
@@ -929,7 +978,6 @@ pub fn optimal(
     }
     // Coarse seeds with `initial_knots` interior knots: the best motion so far resampled,
     // and the straight line bent.
-    let knots = options.initial_knots;
     let coarse_times: Vec<f64> = (1..=knots)
         .map(|k| best.total() * k as f64 / (knots + 1) as f64)
         .collect();
@@ -940,25 +988,18 @@ pub fn optimal(
     {
         starts.push(coarse);
     }
-    if rest_ok.is_some()
-        && let Some(line) = run.bent_line(&rest, knots)
-        && run.keeps_couplings(&line)
-        && let Some(line) = run.accept(&line)
-    {
-        starts.push(line);
-    }
+    starts.extend(line);
     if starts.is_empty() {
         // No coarse seed clears: optimise the knots of the best seed itself.
         starts.push(best.clone());
     }
-    let mut stage_best: Option<Iterate> = None;
-    for start in starts {
-        let out = run.descend(start);
-        if stage_best.as_ref().is_none_or(|b| out.total() < b.total()) {
-            stage_best = Some(out);
-        }
-    }
-    let mut current = stage_best.unwrap_or_else(|| best.clone());
+    // Only the fastest coarse seed is optimised (the first on a tie): on experiment 3 and
+    // the arm study's scenes where both cleared, it was also the better after its stage.
+    let start = starts
+        .into_iter()
+        .reduce(|a, b| if b.total() < a.total() { b } else { a })
+        .unwrap_or_else(|| best.clone());
+    let mut current = run.descend(start);
     // Knot insertion while it pays.
     while current.h.len() - 1 + options.knots_per_stage <= options.max_knots
         && run.iterations_left() > 0
@@ -983,8 +1024,52 @@ pub fn optimal(
     if current.total() < best.total() {
         best = current;
     }
+    // Never slower than the fixed-knot optimum: skipped only where no motion through the
+    // waypoints (so neither `smooth`) can be faster than the result.
+    if !fixed_tried
+        && let Some(rest) = &rest_ok
+        && best.total() > through_waypoints_bound(&distinct, limits)
+        && let Some(seed) = run.fixed_knot_seed(&distinct, rest)
+        && seed.total() < best.total()
+    {
+        best = seed;
+    }
     if run.report.iterations >= options.max_total_iterations {
         run.report.stop = StopReason::IterationLimit;
     }
     spline_of(&best, limits, run.report)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The waypoint bound is a lower bound: `smooth` through the same waypoints (its
+        /// own certified result, a motion through them at rest at both ends) is never
+        /// faster, and neither is the rest-to-rest motion.
+        #[test]
+        fn the_waypoint_bound_never_exceeds_smooth_or_rest_to_rest(
+            raw in proptest::collection::vec(proptest::collection::vec(-1.5f64..1.5, 2), 3..6)
+        ) {
+            let limits = vec![
+                Limits::new(1.0, 2.0).unwrap(),
+                Limits::new(0.5, 1.0).unwrap(),
+            ];
+            let Ok((distinct, _)) = distinct_knots(&raw, &limits) else {
+                return Ok(());
+            };
+            let bound = through_waypoints_bound(&distinct, &limits);
+            let fixed = super::super::smooth(&distinct, &limits, &SplineOptions::default())
+                .unwrap();
+            let (_, rest_total) = rest_seed(&distinct, &limits).unwrap();
+            prop_assert!(bound <= fixed.total_duration() * (1.0 + 1e-12), "{bound} vs {}", fixed.total_duration());
+            prop_assert!(bound <= rest_total * (1.0 + 1e-12), "{bound} vs {rest_total}");
+            // Independently: at least the net start-to-goal bang-bang time of every joint.
+            let last = distinct.len() - 1;
+            let net = crate::rest_to_rest::bang_bang_common_time(&distinct[0], &distinct[last], &limits).unwrap();
+            prop_assert!(bound >= net * (1.0 - 1e-12), "{bound} vs {net}");
+        }
+    }
 }
