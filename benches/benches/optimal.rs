@@ -35,13 +35,14 @@ fn optimal(c: &mut Criterion) {
         scenario.planner.clearance,
     )
     .expect("model");
-    let constraint = ArmClearance::new(&model);
     let couplings = tool_couplings(&robot, scenario.task.tool, &joints[0]).expect("couplings");
     let rate = scenario.output.sample_rate;
     let mut group = c.benchmark_group("optimal");
     group.sample_size(10);
     group.bench_function("optimal_experiment2", |b| {
         b.iter(|| {
+            // A fresh constraint per solve: its reading cache must not carry over.
+            let constraint = ArmClearance::new(&model);
             let mut certify = |s: &quintic::Spline| {
                 verify(&robot, s.trajectory(), &model, rate)
                     .is_ok_and(|v| v.within_limits() && v.collision_free())
