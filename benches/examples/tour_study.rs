@@ -16,6 +16,8 @@
 //! the exact optimum. The next REAL_FIELDS fields (default 8, 5 to 8 balls) run `pickup
 //! tour` itself (`tour::plan_tour`): real, verified legs, lazily evaluated; the optimal
 //! order against nearest neighbour on the same real times, and the legs planned.
+//! `TOUR_STUDY_REAL_MAX_BALLS=N` draws the real fields with 5 to N balls instead (for the
+//! real-cost study over the whole 5-40 range: `-- 0 120` with `N = 40`).
 #![allow(missing_docs)]
 
 use std::fmt::Write as _;
@@ -173,8 +175,14 @@ fn main() {
         "| field | balls | capacity | optimal (s) | NN (s) | saving | legs planned / pairs | rounds | verified | wall (s) |"
     );
     println!("|---|---|---|---|---|---|---|---|---|---|");
+    let real_max_balls: usize = std::env::var("TOUR_STUDY_REAL_MAX_BALLS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(8)
+        .max(5);
+    let (mut real_all, mut real_c3, mut real_verified) = (Vec::new(), Vec::new(), 0usize);
     for seed in fields..fields + real_fields {
-        let (text, _, _, capacity) = field(seed, (5, 8));
+        let (text, _, _, capacity) = field(seed, (5, real_max_balls));
         let s = scenario::parse(&text, "field.toml", "field").expect("field scenario");
         let t0 = Instant::now();
         let options = TourOptions {
@@ -185,6 +193,14 @@ fn main() {
         match tour::plan_tour(&s, options) {
             Ok(o) => {
                 let nn = o.nearest.as_ref().map_or(f64::NAN, |n| n.total);
+                let saving = 100.0 * (nn - o.tour.total) / nn;
+                if saving.is_finite() {
+                    real_all.push(saving);
+                    if capacity >= 3 {
+                        real_c3.push(saving);
+                    }
+                }
+                real_verified += usize::from(o.verified());
                 println!(
                     "| {seed} | {} | {capacity} | {:.3} | {nn:.3} | {:.2} % | {} / {} | {} | {} | {:.1} |",
                     o.tour.trips.iter().map(Vec::len).sum::<usize>(),
@@ -199,6 +215,17 @@ fn main() {
             }
             Err(e) => println!("| {seed} | — | {capacity} | failed: {e} | | | | | | |"),
         }
+    }
+    if real_fields > 0 {
+        println!();
+        println!(
+            "real costs: {real_fields} fields of 5 to {real_max_balls} balls, {real_verified} verified; \
+             saving of the optimal order vs nearest neighbour: median {:.2} % (capacity >= 3: median {:.2} % over {} fields, max {:.2} %)",
+            median(real_all),
+            median(real_c3.clone()),
+            real_c3.len(),
+            real_c3.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        );
     }
     println!("total: {:.1} s", started.elapsed().as_secs_f64());
 }
