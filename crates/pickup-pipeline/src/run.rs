@@ -259,6 +259,32 @@ pub struct PlannerRun {
     pub min_clearance: f64,
 }
 
+impl PlannerRun {
+    /// A run of `method` that reached its goal along `path` (m), with the path's length and
+    /// `min_clearance` (m) in its statistics and every other statistic `stats`'s.
+    #[must_use]
+    pub fn reached(
+        method: PlannerMethod,
+        path: Vec<DVec3>,
+        min_clearance: f64,
+        stats: apf_plan::Stats,
+    ) -> Self {
+        PlannerRun {
+            method,
+            plan: Plan {
+                status: apf_plan::Status::Reached,
+                stats: apf_plan::Stats {
+                    length: apf_plan::path_length(&path),
+                    min_clearance,
+                    ..stats
+                },
+                path,
+            },
+            min_clearance,
+        }
+    }
+}
+
 /// Spacing of the clearance re-check along path edges (m).
 pub const PATH_CHECK_RESOLUTION: f64 = 0.001;
 
@@ -902,23 +928,14 @@ fn plan_joint_route(
     };
     let path = tool_points(robot, &plan.path)?;
     let min_clearance = apf_plan::min_clearance(&path, model.obstacles(), PATH_CHECK_RESOLUTION);
-    let run = PlannerRun {
-        method: scenario.planner.method,
-        plan: Plan {
-            status: apf_plan::Status::Reached,
-            stats: apf_plan::Stats {
-                steps: plan.stats.iterations,
-                sub_targets: Vec::new(),
-                min_clearance,
-                length: apf_plan::path_length(&path),
-                planning_time_s: plan.stats.planning_time_s,
-                tree_nodes: plan.stats.start_tree_nodes + plan.stats.goal_tree_nodes,
-                time_limited: plan.stats.time_limited,
-            },
-            path,
-        },
-        min_clearance,
+    let stats = apf_plan::Stats {
+        steps: plan.stats.iterations,
+        planning_time_s: plan.stats.planning_time_s,
+        tree_nodes: plan.stats.start_tree_nodes + plan.stats.goal_tree_nodes,
+        time_limited: plan.stats.time_limited,
+        ..apf_plan::Stats::default()
     };
+    let run = PlannerRun::reached(scenario.planner.method, path, min_clearance, stats);
     execute_joints(scenario, robot, spec, model, run, plan.path, tolerance).map(Some)
 }
 
@@ -1246,19 +1263,12 @@ impl Verticals {
     fn joint_space(raised: &Scenario, refs: &[&dyn DistanceField]) -> PlannerRun {
         let path = vec![raised.task.start, raised.task.goal];
         let min_clearance = apf_plan::min_clearance(&path, refs, PATH_CHECK_RESOLUTION);
-        PlannerRun {
-            method: raised.planner.method,
-            plan: Plan {
-                status: apf_plan::Status::Reached,
-                stats: apf_plan::Stats {
-                    length: apf_plan::path_length(&path),
-                    min_clearance,
-                    ..apf_plan::Stats::default()
-                },
-                path,
-            },
+        PlannerRun::reached(
+            raised.planner.method,
+            path,
             min_clearance,
-        }
+            apf_plan::Stats::default(),
+        )
     }
 }
 

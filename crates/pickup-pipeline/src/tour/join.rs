@@ -1,6 +1,5 @@
 //! The legs and dwells of a tour joined into one trajectory, verified as a whole.
 
-use apf_plan::Plan;
 use glam::DVec3;
 use quintic::Trajectory;
 
@@ -131,19 +130,12 @@ pub fn join(
     let durations: Vec<f64> = segments.iter().map(|g| g.duration).collect();
     let trajectory = Trajectory::new(&joints, &durations, Some(&velocities), Some(&accelerations))?;
     let verification = verify(robot, &trajectory, model, s.output.sample_rate)?;
-    let planner = PlannerRun {
+    let planner = PlannerRun::reached(
         method,
-        plan: Plan {
-            status: apf_plan::Status::Reached,
-            stats: apf_plan::Stats {
-                length: apf_plan::path_length(&path),
-                min_clearance,
-                ..apf_plan::Stats::default()
-            },
-            path: path.clone(),
-        },
+        path.clone(),
         min_clearance,
-    };
+        apf_plan::Stats::default(),
+    );
     Ok(Joined {
         outcome: Outcome {
             scenario: s.clone(),
