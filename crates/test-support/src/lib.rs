@@ -7,6 +7,8 @@
 //! - [`paper`]: the paper's tables, as CSV text and (Tables 1 and 5) as arrays, the one
 //!   home of these numbers for every test and benchmark.
 //! - [`unit_f64`]: a uniform `f64` in `[0, 1)` from 64 random bits, for seeded generators.
+//! - [`CUSTOM_ARM_SCENARIO`]: the paper arm written out as a custom D-H chain, a scenario
+//!   fixture for the pipeline's tests.
 
 /// A uniform `f64` in `[0, 1)` from the top 53 bits of `bits` (one `next_u64` draw of a
 /// seeded ChaCha generator): every result is a multiple of `2^-53`, the same on every
@@ -197,3 +199,33 @@ pub mod paper {
     /// Table 9: segment times of the local-minimum experiment (s).
     pub const TABLE9_SEGMENT_TIMES_S: &str = include_str!("../data/table9_segment_times_s.csv");
 }
+
+/// A scenario (TOML, cm and degrees) with the paper arm written out as modified D-H links
+/// instead of its preset, Table 1's limits, a pole between start and goal, and no
+/// `[planner]` or `[timing]` table: tests append what they need. Its tool orientation is not
+/// a linear coupling of the joints, and its IK is the numeric one.
+pub const CUSTOM_ARM_SCENARIO: &str = r#"
+name = "custom-arm"
+[units]
+length = "cm"
+angle = "deg"
+[robot]
+convention = "modified"
+links = [
+  { alpha = 0,   a = 0,  d = 24 },
+  { alpha = -90, a = 0,  d = 0 },
+  { alpha = 0,   a = 33, d = 0 },
+  { alpha = 0,   a = 21, d = 0 },
+  { alpha = -90, a = 5,  d = 9 },
+]
+max_velocity = [120, 120, 120, 150, 150]
+max_acceleration = [50, 50, 50, 75, 75]
+[task]
+start = [59, 0, 15]
+goal = [45, 20, 0]
+[[obstacles]]
+shape = "cylinder"
+center = [53, 10, 20]
+radius = 1
+height = 40
+"#;

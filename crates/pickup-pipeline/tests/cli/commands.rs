@@ -249,40 +249,18 @@ fn out_writes_every_file_whole() {
     }
 }
 
-/// The paper arm written out as modified D-H links: numeric IK must find the analytic path.
-const CUSTOM_ARM: &str = r#"
-name = "custom-arm"
-[units]
-length = "cm"
-angle = "deg"
-[robot]
-convention = "modified"
-links = [
-  { alpha = 0,   a = 0,  d = 24 },
-  { alpha = -90, a = 0,  d = 0 },
-  { alpha = 0,   a = 33, d = 0 },
-  { alpha = 0,   a = 21, d = 0 },
-  { alpha = -90, a = 5,  d = 9 },
-]
-max_velocity = [120, 120, 120, 150, 150]
-max_acceleration = [50, 50, 50, 75, 75]
-[task]
-start = [59, 0, 15]
-goal = [45, 20, 0]
-[[obstacles]]
-shape = "cylinder"
-center = [53, 10, 20]
-radius = 1
-height = 40
-[planner]
-mode = "planar"
-[timing]
-method = "exact"
-"#;
+/// The paper arm written out as modified D-H links (`test_support::CUSTOM_ARM_SCENARIO`),
+/// planar, exact timing: numeric IK must find the analytic path.
+fn custom_arm() -> String {
+    format!(
+        "{}[planner]\nmode = \"planar\"\n[timing]\nmethod = \"exact\"\n",
+        test_support::CUSTOM_ARM_SCENARIO
+    )
+}
 
 #[test]
 fn custom_chain_plans_with_numeric_ik_like_the_preset() {
-    let file = scenario_file("custom", CUSTOM_ARM);
+    let file = scenario_file("custom", &custom_arm());
     let custom = pickup(&["plan", &file, "--json"]);
     assert_eq!(custom.code, 0, "{}", custom.stderr);
     let custom = custom.json();

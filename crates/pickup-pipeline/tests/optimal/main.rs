@@ -242,35 +242,10 @@ fn optimal_is_never_slower_than_smooth_on_a_seeded_set_of_scenes() {
 
 /// The paper arm written out as a custom chain: its tool orientation is not a linear
 /// coupling of the joints, so the default motion falls back to `smooth` and says why.
-const CUSTOM_ARM: &str = r#"
-name = "custom-arm"
-[units]
-length = "cm"
-angle = "deg"
-[robot]
-convention = "modified"
-links = [
-  { alpha = 0,   a = 0,  d = 24 },
-  { alpha = -90, a = 0,  d = 0 },
-  { alpha = 0,   a = 33, d = 0 },
-  { alpha = 0,   a = 21, d = 0 },
-  { alpha = -90, a = 5,  d = 9 },
-]
-max_velocity = [120, 120, 120, 150, 150]
-max_acceleration = [50, 50, 50, 75, 75]
-[task]
-start = [59, 0, 15]
-goal = [45, 20, 0]
-[[obstacles]]
-shape = "cylinder"
-center = [53, 10, 20]
-radius = 1
-height = 40
-"#;
-
 #[test]
 fn a_custom_chain_with_the_tool_held_falls_back_to_smooth_and_says_why() {
-    let s = pickup_pipeline::scenario::parse(CUSTOM_ARM, "<test>", "custom").unwrap();
+    let s = pickup_pipeline::scenario::parse(test_support::CUSTOM_ARM_SCENARIO, "<test>", "custom")
+        .unwrap();
     assert_eq!(s.timing.motion, Motion::Optimal, "the default motion");
     let o = plan(&s).expect("plans");
     let reason = o.timing.fallback.clone().expect("a fallback");
