@@ -381,23 +381,6 @@ fn plan_one(base: &Scenario, a: DVec3, b: DVec3, height: f64) -> (Planned, bool)
     (planned, clocked)
 }
 
-/// The legs of a tour of local ball indices, as `(from, to)`.
-fn legs_of(trips: &[Vec<usize>]) -> Vec<(Node, Node)> {
-    let mut out = Vec::new();
-    for (k, trip) in trips.iter().enumerate() {
-        let mut at = if k == 0 { Node::Home } else { Node::Basket };
-        for &b in trip {
-            out.push((at, Node::Ball(b)));
-            at = Node::Ball(b);
-        }
-        out.push((at, Node::Basket));
-    }
-    if !trips.is_empty() {
-        out.push((Node::Basket, Node::Home));
-    }
-    out
-}
-
 /// The lazy evaluation's state: the places, the tour's scenario and every leg planned.
 ///
 /// Legs are keyed by [`Lazy::key`]: file ball indices, and home written as the basket when
@@ -661,7 +644,7 @@ impl Lazy<'_> {
                 Ok(t) => t,
                 Err(e) => return self.stuck(kept).unwrap_or(Err(e)),
             };
-            let legs: Vec<(Node, Node)> = legs_of(&tour.trips).into_iter().map(file).collect();
+            let legs: Vec<(Node, Node)> = tour.legs().into_iter().map(file).collect();
             // Every leg's time known: the tour is accepted once its reversed legs verify
             // (only the chosen tour's reverses are checked, not every candidate's).
             let timed = self
@@ -687,7 +670,7 @@ impl Lazy<'_> {
             });
         };
         // Its legs timed by a reverse get their motion (one whose reverse fails is planned).
-        let legs: Vec<(Node, Node)> = legs_of(&tour.trips).into_iter().map(file).collect();
+        let legs: Vec<(Node, Node)> = tour.legs().into_iter().map(file).collect();
         if !self.reverse(&legs) {
             self.plan(&legs);
         }
@@ -947,7 +930,8 @@ fn plan_with(
         total: t.total,
     };
     let tour = to_file(local);
-    let legs: Vec<Leg> = legs_of(&tour.trips)
+    let legs: Vec<Leg> = tour
+        .legs()
         .into_iter()
         .map(|(from, to)| Leg {
             from,
