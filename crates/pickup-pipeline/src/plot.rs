@@ -17,9 +17,11 @@
 use glam::DVec3;
 use plotters::prelude::*;
 
+use crate::arm::Contact;
 use crate::display::{self, Format};
 use crate::run::Outcome;
 use crate::scenario::Obstacle;
+use crate::verify::{Check, Evidence, Site};
 
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -971,35 +973,68 @@ fn arm_place(o: &Outcome, t: f64, piece: Option<usize>, obstacle: usize) -> Opti
 fn moments(o: &Outcome) -> Moments {
     let v = &o.verification;
     let f = Format::new(o.scenario.units);
-    let mut violations = Vec::new();
-    if let Some(a) = v.links.filter(|a| a.lower_bound < 0.0) {
-        let what = if a.clearance < 0.0 {
-            format!(
-                "collision with obstacles[{}], depth {}",
-                a.obstacle,
-                f.length(-a.clearance)
-            )
-        } else {
-            format!("may touch obstacles[{}]", a.obstacle)
-        };
-        violations.push((a.time, what, arm_place(o, a.time, a.link, a.obstacle)));
-    }
-    if let Some(a) = v.tool.filter(|a| a.lower_bound < v.required_clearance) {
-        violations.push((
-            a.time,
-            format!("tool too close to obstacles[{}]", a.obstacle),
-            None,
-        ));
-    }
-    for (what, u) in [("velocity", v.velocity), ("acceleration", v.acceleration)] {
-        if let Some(u) = u.filter(|u| u.ratio() > 1.0 + crate::timing::LIMIT_SLACK) {
-            violations.push((
-                u.time,
-                format!("joint {} {what} over its limit", u.joint + 1),
-                None,
-            ));
-        }
-    }
+    // The findings of verification ([`crate::verify::Verification::findings`]), each with a short label;
+    // the position limits have no instant.
+    let violations = v
+        .findings(o.scenario.units)
+        .into_iter()
+        .filter_map(|finding| {
+            let t = finding.site.time()?;
+            let joint = match finding.site {
+                Site::Joint { joint, .. } => joint + 1,
+                Site::Approach { .. } => 0,
+            };
+            let (obstacle, piece) = match finding.site {
+                Site::Approach {
+                    contact: Contact::Obstacle { obstacle, piece },
+                    ..
+                } => (obstacle, piece),
+                _ => (0, None),
+            };
+            let depth = match finding.site {
+                Site::Approach { sampled, .. } => f.length(-sampled),
+                Site::Joint { .. } => String::new(),
+            };
+            let collision = finding.evidence == Evidence::Collision;
+            Some(match finding.check {
+                Check::ArmClearance => (
+                    t,
+                    match finding.evidence {
+                        Evidence::Collision => {
+                            format!("collision with obstacles[{obstacle}], depth {depth}")
+                        }
+                        Evidence::Violated => format!("arm too close to obstacles[{obstacle}]"),
+                        _ => format!("may touch obstacles[{obstacle}]"),
+                    },
+                    arm_place(o, t, piece, obstacle),
+                ),
+                Check::ToolClearance => {
+                    (t, format!("tool too close to obstacles[{obstacle}]"), None)
+                }
+                Check::Ground | Check::SelfCollision => {
+                    let what = if finding.check == Check::Ground {
+                        "the ground"
+                    } else {
+                        "itself"
+                    };
+                    let label = if collision {
+                        format!("arm meets {what}, depth {depth}")
+                    } else {
+                        format!("arm may touch {what}")
+                    };
+                    (t, label, None)
+                }
+                _ => {
+                    let name = match finding.check {
+                        Check::Velocity => "velocity",
+                        Check::Acceleration => "acceleration",
+                        _ => "jerk",
+                    };
+                    (t, format!("joint {joint} {name} over its limit"), None)
+                }
+            })
+        })
+        .collect();
     Moments {
         least: v.links.map(|a| (a.time, a.clearance)),
         violations,

@@ -16,8 +16,9 @@ use crate::run::{Outcome, PlannerRun, PlannerUsed};
 use crate::scenario::{Motion, Scenario};
 use crate::summary;
 
-use crate::timing::{LIMIT_SLACK, TimingError};
-use crate::verify::Verification;
+use crate::arm::Contact;
+use crate::timing::TimingError;
+use crate::verify::{Check, Finding, Site, Verification};
 
 /// Why a report was not built or written.
 #[derive(Debug, thiserror::Error)]
@@ -140,12 +141,20 @@ pub struct JsonReport {
 /// their key `obstacles[i]`.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct JsonFailure {
-    /// `velocity-limit`, `acceleration-limit`, `position-limit`, `tool-clearance`,
-    /// `arm-clearance`, `planner-not-reached`, `ik-unreachable`, `timing-infeasible`,
-    /// `zero-segment`, `timing`, `trajectory`, `verification`.
+    /// A verification finding ([`crate::verify::Check::key`]): `velocity-limit`,
+    /// `acceleration-limit`, `jerk-limit`, `position-limit`, `tool-clearance`,
+    /// `arm-clearance`, `ground-clearance`, `self-collision`; a failed plan:
+    /// `planner-not-reached`, `ik-unreachable`, `timing-infeasible`, `zero-segment`,
+    /// `timing`, `trajectory`, `verification`.
     pub kind: String,
     /// The same, as a sentence.
     pub message: String,
+    /// For a verification finding, how it was established
+    /// ([`crate::verify::Evidence::key`]): `collision` (a sample inside), `violated` (the
+    /// value itself breaks the limit), `inconclusive` (the samples pass, the certified bound
+    /// between them does not).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub evidence: Option<String>,
     /// Joint (1-based).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub joint: Option<usize>,
@@ -158,6 +167,10 @@ pub struct JsonFailure {
     /// Arm piece counted from the base (1-based; 0 = the tool point standing for the arm).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub arm_piece: Option<usize>,
+    /// The second arm piece of a `self-collision` (1-based, nearer the tool than
+    /// `arm_piece`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub other_arm_piece: Option<usize>,
     /// Obstacle index (0-based).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub obstacle: Option<usize>,
@@ -170,9 +183,14 @@ pub struct JsonFailure {
     /// Time from the trajectory start (s).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub time: Option<f64>,
-    /// The offending value (in `unit`).
+    /// The offending value (in `unit`): for a verification finding, the value checked
+    /// against `limit` ([`crate::verify::Finding`]: a peak rate, how far beyond the position
+    /// limits, the certified lower bound of a clearance or slack).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub value: Option<f64>,
+    /// For a clearance or slack finding, its smallest value at the samples (in `unit`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sampled: Option<f64>,
     /// The limit it breaks (in `unit`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub limit: Option<f64>,
@@ -375,73 +393,56 @@ fn units_json(s: &Scenario) -> JsonUnits {
     }
 }
 
-/// Every violation of a verification as data, in the scenario's units (the same checks as
-/// [`Verification::within_limits`] and [`Verification::collision_free`], in the order of
-/// [`Verification::violations`], whose sentences they carry).
+/// Every violation of a verification as data, in the scenario's units: one object per
+/// [`Verification::findings`], in their order, with their sentences (the same list the
+/// console prints, so that the two cannot disagree).
 #[must_use]
 pub fn violation_failures(s: &Scenario, v: &Verification) -> Vec<JsonFailure> {
     let f = Format::new(s.units);
-    let (lu, au) = (f.length_unit(), f.angle_unit());
-    let mut out = Vec::new();
-    for (kind, unit, u) in [
-        ("velocity-limit", format!("{au}/s"), v.velocity),
-        ("acceleration-limit", format!("{au}/s^2"), v.acceleration),
-        ("jerk-limit", format!("{au}/s^3"), v.jerk),
-    ] {
-        if let Some(u) = u.filter(|u| u.ratio() > 1.0 + LIMIT_SLACK) {
-            out.push(JsonFailure {
-                kind: kind.into(),
-                joint: Some(u.joint + 1),
-                segment: Some(u.segment + 1),
-                time: Some(display::time_number(u.time)),
-                value: Some(f.angle_number(u.value.abs())),
-                limit: Some(f.angle_number(u.limit)),
-                unit: Some(unit),
-                ..JsonFailure::default()
-            });
+    v.findings(s.units)
+        .into_iter()
+        .map(|finding| finding_json(&finding, &f))
+        .collect()
+}
+
+/// One finding as `report.json` writes it, in `f`'s units.
+fn finding_json(finding: &Finding, f: &Format) -> JsonFailure {
+    let q = finding.quantity;
+    let mut out = JsonFailure {
+        kind: finding.check.key().into(),
+        message: finding.message.clone(),
+        evidence: Some(finding.evidence.key().into()),
+        time: finding.site.time().map(display::time_number),
+        value: Some(q.number(f, finding.value)),
+        limit: Some(q.number(f, finding.limit)),
+        unit: Some(q.unit(f)),
+        ..JsonFailure::default()
+    };
+    match finding.site {
+        Site::Joint { joint, segment, .. } => {
+            out.joint = Some(joint + 1);
+            out.segment = Some(segment + 1);
         }
-    }
-    if let Some((j, seg, m)) = v
-        .position_margin
-        .filter(|&(_, _, m)| m < -dh_kin::LIMIT_TOLERANCE)
-    {
-        out.push(JsonFailure {
-            kind: "position-limit".into(),
-            joint: Some(j + 1),
-            segment: Some(seg + 1),
-            value: Some(f.angle_number(-m)),
-            limit: Some(0.0),
-            unit: Some(au.to_string()),
-            ..JsonFailure::default()
-        });
-    }
-    if let Some(c) = v.tool.filter(|c| c.lower_bound < v.required_clearance) {
-        out.push(JsonFailure {
-            kind: "tool-clearance".into(),
-            obstacle: Some(c.obstacle),
-            obstacle_key: Some(format!("obstacles[{}]", c.obstacle)),
-            time: Some(display::time_number(c.time)),
-            value: Some(f.length_number(c.lower_bound)),
-            limit: Some(f.length_number(v.required_clearance)),
-            unit: Some(lu.to_string()),
-            ..JsonFailure::default()
-        });
-    }
-    if let Some(c) = v.links.filter(|c| c.lower_bound < 0.0) {
-        out.push(JsonFailure {
-            kind: "arm-clearance".into(),
-            arm_piece: Some(c.link.map_or(0, |i| i + 1)),
-            obstacle: Some(c.obstacle),
-            obstacle_key: Some(format!("obstacles[{}]", c.obstacle)),
-            time: Some(display::time_number(c.time)),
-            value: Some(f.length_number(c.lower_bound)),
-            limit: Some(0.0),
-            unit: Some(lu.to_string()),
-            ..JsonFailure::default()
-        });
-    }
-    for (f, message) in out.iter_mut().zip(v.violations(s.units)) {
-        f.message = message;
+        Site::Approach {
+            contact, sampled, ..
+        } => {
+            out.sampled = Some(q.number(f, sampled));
+            match contact {
+                Contact::Obstacle { obstacle, piece } => {
+                    out.obstacle = Some(obstacle);
+                    out.obstacle_key = Some(format!("obstacles[{obstacle}]"));
+                    if finding.check == Check::ArmClearance {
+                        out.arm_piece = Some(piece.map_or(0, |i| i + 1));
+                    }
+                }
+                Contact::Ground { piece } => out.arm_piece = Some(piece + 1),
+                Contact::Tip => {}
+                Contact::SelfPair { first, second } => {
+                    out.arm_piece = Some(first + 1);
+                    out.other_arm_piece = Some(second + 1);
+                }
+            }
+        }
     }
     out
 }
@@ -872,4 +873,198 @@ pub fn write_failed(
         files.push(("path.svg", path_plot(s, run.method.name(), path)?));
     }
     write_files(dir, &files).map(Some)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::verify::{Approach, BodyApproach, LimitUse};
+
+    /// Experiment 2's file (cm, deg), for its units.
+    fn scenario() -> Scenario {
+        crate::scenario::parse(
+            include_str!("../../../scenarios/paper/general-obstacle.toml"),
+            "general-obstacle.toml",
+            "general-obstacle",
+        )
+        .expect("the paper's scenario")
+    }
+
+    /// A verification that fails every check at once: velocity and jerk over their limits,
+    /// a joint beyond its position limits, the tool inside an obstacle, the arm clear of it
+    /// (certified bound >= 0) but closer than the required clearance, the ground met and the
+    /// arm possibly touching itself between samples.
+    fn failing() -> Verification {
+        let approach = Approach {
+            clearance: -0.002,
+            lower_bound: -0.0021,
+            time: 0.5,
+            obstacle: 1,
+            link: None,
+        };
+        Verification {
+            samples: 100,
+            velocity: Some(LimitUse {
+                joint: 1,
+                segment: 2,
+                time: 0.25,
+                value: -2.5,
+                limit: 2.0,
+            }),
+            acceleration: Some(LimitUse {
+                joint: 0,
+                segment: 0,
+                time: 0.1,
+                value: 0.5,
+                limit: 1.0,
+            }),
+            jerk: Some(LimitUse {
+                joint: 4,
+                segment: 3,
+                time: 1.5,
+                value: 9.0,
+                limit: 6.0,
+            }),
+            sampled_velocity_ratio: 1.2,
+            sampled_acceleration_ratio: 0.5,
+            tool: Some(approach),
+            links: Some(Approach {
+                clearance: 0.0006,
+                lower_bound: 0.0004,
+                time: 0.75,
+                obstacle: 0,
+                link: Some(2),
+            }),
+            required_clearance: 0.001,
+            position_margin: Some((3, 1, -0.01)),
+            ground: Some(BodyApproach {
+                slack: -0.003,
+                lower_bound: -0.0031,
+                time: 1.0,
+                contact: Contact::Ground { piece: 1 },
+            }),
+            self_collision: Some(BodyApproach {
+                slack: 0.001,
+                lower_bound: -0.0002,
+                time: 1.25,
+                contact: Contact::SelfPair {
+                    first: 0,
+                    second: 3,
+                },
+            }),
+        }
+    }
+
+    #[test]
+    fn the_json_failures_are_the_texts_findings_one_for_one() {
+        let s = scenario();
+        let v = failing();
+        assert!(!v.within_limits() && !v.collision_free());
+        let text = v.violations(s.units);
+        let json = violation_failures(&s, &v);
+        let kinds: Vec<&str> = json.iter().map(|f| f.kind.as_str()).collect();
+        // The acceleration (ratio 0.5) passes; everything else fails, in one order.
+        assert_eq!(
+            kinds,
+            [
+                "velocity-limit",
+                "jerk-limit",
+                "position-limit",
+                "tool-clearance",
+                "arm-clearance",
+                "ground-clearance",
+                "self-collision"
+            ]
+        );
+        let messages: Vec<&str> = json.iter().map(|f| f.message.as_str()).collect();
+        assert_eq!(messages, text);
+        // Each message speaks of its own check.
+        for (kind, message) in kinds.iter().zip(&messages) {
+            let word = match *kind {
+                "velocity-limit" => "velocity",
+                "jerk-limit" => "jerk",
+                "position-limit" => "position limits",
+                "tool-clearance" => "tool point",
+                "arm-clearance" => "arm piece 3",
+                "ground-clearance" => "the ground",
+                _ => "itself",
+            };
+            assert!(message.contains(word), "{kind}: {message}");
+        }
+        // The arm clear of the obstacle but closer than required is a failure in both lists,
+        // against the required clearance (cm), with the sampled clearance beside the bound.
+        let arm = &json[4];
+        assert_eq!(arm.evidence.as_deref(), Some("violated"));
+        assert_eq!(arm.limit, Some(0.1));
+        assert_eq!(arm.value, Some(0.04));
+        assert_eq!(arm.sampled, Some(0.06));
+        assert_eq!(arm.arm_piece, Some(3));
+        assert_eq!(arm.obstacle_key.as_deref(), Some("obstacles[0]"));
+        assert!(
+            text[4].contains("closer than the required 0.100 cm"),
+            "{}",
+            text[4]
+        );
+        // The tool is inside: a collision with its depth.
+        assert_eq!(json[3].evidence.as_deref(), Some("collision"));
+        assert!(
+            text[3].contains("inside `obstacles[1]` by 0.200 cm"),
+            "{}",
+            text[3]
+        );
+        // Rates in the file's units: |value| and limit in deg/s.
+        assert_eq!(json[0].joint, Some(2));
+        assert_eq!(json[0].segment, Some(3));
+        assert_eq!(json[0].unit.as_deref(), Some("deg/s"));
+        assert_eq!(json[0].value, Some(143.239));
+        // Ground and self: named pieces, the self pair inconclusive.
+        assert_eq!(json[5].arm_piece, Some(2));
+        assert_eq!(json[5].evidence.as_deref(), Some("collision"));
+        assert_eq!(
+            (json[6].arm_piece, json[6].other_arm_piece),
+            (Some(1), Some(4))
+        );
+        assert_eq!(json[6].evidence.as_deref(), Some("inconclusive"));
+    }
+
+    #[test]
+    fn a_check_that_reads_nan_fails_in_the_list_and_the_verdict() {
+        let s = scenario();
+        let mut v = failing();
+        v.velocity = None;
+        v.jerk = None;
+        v.position_margin = None;
+        v.tool = None;
+        v.links = v.links.map(|a| Approach {
+            lower_bound: f64::NAN,
+            ..a
+        });
+        v.ground = None;
+        v.self_collision = None;
+        assert!(v.within_limits());
+        assert!(!v.collision_free());
+        let json = violation_failures(&s, &v);
+        assert_eq!(json.len(), 1);
+        assert_eq!(json[0].kind, "arm-clearance");
+        assert_eq!(v.violations(s.units).len(), 1);
+    }
+
+    #[test]
+    fn a_passing_verification_has_no_findings() {
+        let s = scenario();
+        let mut v = failing();
+        v.velocity = None;
+        v.jerk = None;
+        v.position_margin = Some((3, 1, 0.1));
+        v.tool = None;
+        v.links = v.links.map(|a| Approach {
+            lower_bound: 0.001,
+            ..a
+        });
+        v.ground = None;
+        v.self_collision = None;
+        assert!(v.within_limits() && v.collision_free());
+        assert!(violation_failures(&s, &v).is_empty());
+        assert!(v.violations(s.units).is_empty());
+    }
 }

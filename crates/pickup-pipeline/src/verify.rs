@@ -134,152 +134,483 @@ impl Verification {
         self.jerk.map_or(0.0, |u| u.ratio())
     }
 
-    /// Every joint within its velocity and acceleration limits.
+    /// Every joint within its velocity, acceleration, jerk and position limits: no
+    /// limit among [`Self::findings`].
     #[must_use]
     pub fn within_limits(&self) -> bool {
-        self.max_velocity_ratio() <= 1.0 + LIMIT_SLACK
-            && self.max_acceleration_ratio() <= 1.0 + LIMIT_SLACK
-            && self.max_jerk_ratio() <= 1.0 + LIMIT_SLACK
-            && self
-                .position_margin
-                .is_none_or(|(_, _, m)| m >= -dh_kin::LIMIT_TOLERANCE)
+        self.failed_checks().iter().all(|f| !f.check.is_limit())
     }
 
     /// Tool and whole arm clear of the obstacles by the required margin, above the
-    /// ground, and clear of itself, certified between samples.
+    /// ground, and clear of itself, certified between samples: no clearance among
+    /// [`Self::findings`].
     #[must_use]
     pub fn collision_free(&self) -> bool {
-        self.tool
-            .is_none_or(|a| a.lower_bound >= self.required_clearance)
-            && self
-                .links
-                .is_none_or(|a| a.lower_bound >= self.required_clearance)
-            && self.ground.is_none_or(|a| a.lower_bound >= 0.0)
-            && self.self_collision.is_none_or(|a| a.lower_bound >= 0.0)
+        self.failed_checks().iter().all(|f| f.check.is_limit())
     }
 
-    /// Human-readable violations (empty when the trajectory passes), in `units` at
-    /// [`crate::display`] precision. A sampled penetration is a collision with its depth;
-    /// "may touch" only where the samples are clear but the certified bound between them is
-    /// inconclusive.
+    /// Every failed check, in one order (the rate limits, the position limits, the tool's
+    /// clearance, the arm's, the ground, itself), each with its data and its sentence in
+    /// `units` at [`crate::display`] precision; empty exactly when [`Self::within_limits`]
+    /// and [`Self::collision_free`] both hold. A sampled penetration is a collision with
+    /// its depth; "may touch" only where the samples are clear but the certified bound
+    /// between them is inconclusive. The arm, as the tool, fails below the required
+    /// clearance (not only below 0).
     #[must_use]
-    pub fn violations(&self, units: Units) -> Vec<String> {
+    pub fn findings(&self, units: Units) -> Vec<Finding> {
         let f = Format::new(units);
+        let mut out = self.failed_checks();
+        for finding in &mut out {
+            finding.message = finding.sentence(&f);
+        }
+        out
+    }
+
+    /// [`Self::findings`] without their sentences (empty `message`). A check whose value is
+    /// NaN fails.
+    fn failed_checks(&self) -> Vec<Finding> {
         let mut out = Vec::new();
-        // Each rate limit: its name, its worst use, how its quantity prints.
-        type Quantity = fn(&Format, f64) -> String;
-        let rates: [(&str, Option<LimitUse>, Quantity); 3] = [
-            ("velocity", self.velocity, Format::angular_velocity),
+        let rates = [
+            (Check::Velocity, self.velocity, Quantity::AngularVelocity),
             (
-                "acceleration",
+                Check::Acceleration,
                 self.acceleration,
-                Format::angular_acceleration,
+                Quantity::AngularAcceleration,
             ),
-            ("jerk", self.jerk, Format::angular_jerk),
+            (Check::Jerk, self.jerk, Quantity::AngularJerk),
         ];
-        for (name, usage, quantity) in rates {
-            if let Some(u) = usage.filter(|u| u.ratio() > 1.0 + LIMIT_SLACK) {
-                out.push(format!(
-                    "joint {} {name} {} exceeds its limit {} in segment {} at t = {}",
-                    u.joint + 1,
-                    quantity(&f, u.value.abs()),
-                    quantity(&f, u.limit),
-                    u.segment + 1,
-                    display::time(u.time)
-                ));
+        for (check, usage, quantity) in rates {
+            if let Some(u) = usage.filter(|u| above(u.ratio(), 1.0 + LIMIT_SLACK)) {
+                out.push(Finding {
+                    check,
+                    evidence: Evidence::Violated,
+                    quantity,
+                    value: u.value.abs(),
+                    limit: u.limit,
+                    site: Site::Joint {
+                        joint: u.joint,
+                        segment: u.segment,
+                        time: Some(u.time),
+                    },
+                    message: String::new(),
+                });
             }
         }
-        if let Some((j, seg, m)) = self
+        if let Some((joint, segment, m)) = self
             .position_margin
-            .filter(|&(_, _, m)| m < -dh_kin::LIMIT_TOLERANCE)
+            .filter(|&(_, _, m)| below(m, -dh_kin::LIMIT_TOLERANCE))
         {
-            out.push(format!(
-                "joint {} leaves its position limits by {} in segment {}",
-                j + 1,
-                f.angle(-m),
-                seg + 1
-            ));
-        }
-        if let Some(c) = self
-            .tool
-            .filter(|c| c.lower_bound < self.required_clearance)
-        {
-            let (o, t) = (c.obstacle, display::time(c.time));
-            let required = f.length(self.required_clearance);
-            out.push(if c.clearance < 0.0 {
-                format!(
-                    "collision: the tool point is inside `obstacles[{o}]` by {} at t = {t} \
-                     (required clearance {required})",
-                    f.length(-c.clearance)
-                )
-            } else if c.clearance < self.required_clearance {
-                format!(
-                    "the tool point comes within {} of `obstacles[{o}]` at t = {t} (required \
-                     clearance {required})",
-                    f.length(c.clearance)
-                )
-            } else {
-                format!(
-                    "the tool point may come within {} of `obstacles[{o}]` between samples \
-                     near t = {t} (sampled {}, required clearance {required}; the certified \
-                     bound is inconclusive)",
-                    f.length(c.lower_bound.max(0.0)),
-                    f.length(c.clearance)
-                )
+            out.push(Finding {
+                check: Check::Position,
+                evidence: Evidence::Violated,
+                quantity: Quantity::Angle,
+                value: -m,
+                limit: 0.0,
+                site: Site::Joint {
+                    joint,
+                    segment,
+                    time: None,
+                },
+                message: String::new(),
             });
         }
-        if let Some(c) = self
-            .links
-            .filter(|c| c.lower_bound < self.required_clearance)
-        {
-            let (o, t) = (c.obstacle, display::time(c.time));
-            let piece = c.link.map_or(0, |i| i + 1);
-            out.push(if c.clearance < 0.0 {
-                format!(
-                    "collision: arm piece {piece} (counted from the base) penetrates \
-                     `obstacles[{o}]` by {} at t = {t}",
-                    f.length(-c.clearance)
-                )
-            } else if c.clearance < self.required_clearance {
-                format!(
-                    "arm piece {piece} (counted from the base) comes within {} of \
-                     `obstacles[{o}]` at t = {t}, closer than the required {}",
-                    f.length(c.clearance),
-                    f.length(self.required_clearance)
-                )
-            } else {
-                format!(
-                    "arm piece {piece} (counted from the base) may touch `obstacles[{o}]` \
-                     between samples near t = {t} (required clearance {}, sampled clearance \
-                     {}, certified bound {}: inconclusive)",
-                    f.length(self.required_clearance),
-                    f.length(c.clearance),
-                    f.length(c.lower_bound)
-                )
-            });
+        let obstacles = [
+            (Check::ToolClearance, self.tool),
+            (Check::ArmClearance, self.links),
+        ];
+        for (check, approach) in obstacles {
+            if let Some(c) = approach.filter(|c| below(c.lower_bound, self.required_clearance)) {
+                out.push(Finding {
+                    check,
+                    evidence: evidence(c.clearance, self.required_clearance),
+                    quantity: Quantity::Length,
+                    value: c.lower_bound,
+                    limit: self.required_clearance,
+                    site: Site::Approach {
+                        contact: Contact::Obstacle {
+                            obstacle: c.obstacle,
+                            piece: c.link,
+                        },
+                        time: c.time,
+                        sampled: c.clearance,
+                    },
+                    message: String::new(),
+                });
+            }
         }
-        for (what, approach) in [("the ground", self.ground), ("itself", self.self_collision)] {
-            if let Some(c) = approach.filter(|c| c.lower_bound < 0.0) {
-                out.push(if c.slack < 0.0 {
-                    format!(
-                        "collision: the arm meets {what} at t = {}: {} (by {})",
-                        display::time(c.time),
-                        c.contact.describe(),
-                        f.length(-c.slack)
-                    )
-                } else {
-                    format!(
-                        "the arm may touch {what} between samples near t = {}: {} (sampled \
-                         slack {}, certified bound {}: inconclusive)",
-                        display::time(c.time),
-                        c.contact.describe(),
-                        f.length(c.slack),
-                        f.length(c.lower_bound)
-                    )
+        let bodies = [
+            (Check::Ground, self.ground),
+            (Check::SelfCollision, self.self_collision),
+        ];
+        for (check, approach) in bodies {
+            if let Some(c) = approach.filter(|c| below(c.lower_bound, 0.0)) {
+                out.push(Finding {
+                    check,
+                    evidence: evidence(c.slack, 0.0),
+                    quantity: Quantity::Length,
+                    value: c.lower_bound,
+                    limit: 0.0,
+                    site: Site::Approach {
+                        contact: c.contact,
+                        time: c.time,
+                        sampled: c.slack,
+                    },
+                    message: String::new(),
                 });
             }
         }
         out
+    }
+
+    /// The sentences of [`Self::findings`] (empty when the trajectory passes).
+    #[must_use]
+    pub fn violations(&self, units: Units) -> Vec<String> {
+        self.findings(units)
+            .into_iter()
+            .map(|finding| finding.message)
+            .collect()
+    }
+}
+
+/// `x` fails a lower limit: below it, or NaN.
+fn below(x: f64, limit: f64) -> bool {
+    x < limit || x.is_nan()
+}
+
+/// `x` fails an upper limit: above it, or NaN.
+fn above(x: f64, limit: f64) -> bool {
+    x > limit || x.is_nan()
+}
+
+/// How a failing clearance or slack whose smallest sampled value is `sampled` was
+/// established against its requirement `required` (>= 0).
+fn evidence(sampled: f64, required: f64) -> Evidence {
+    if sampled < 0.0 {
+        Evidence::Collision
+    } else if sampled < required {
+        Evidence::Violated
+    } else {
+        Evidence::Inconclusive
+    }
+}
+
+/// Which check of [`Verification`] a [`Finding`] fails.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Check {
+    /// A joint's peak |velocity| above its limit (exact extrema).
+    Velocity,
+    /// A joint's peak |acceleration| above its limit (exact extrema).
+    Acceleration,
+    /// A joint's peak |jerk| above its limit (exact extrema; joints with a jerk limit).
+    Jerk,
+    /// A joint beyond its position limits (exact extrema).
+    Position,
+    /// The tool point closer to an obstacle than the required clearance.
+    ToolClearance,
+    /// The whole arm's surface closer to an obstacle than the required clearance.
+    ArmClearance,
+    /// The arm's ground slack below 0.
+    Ground,
+    /// The slack of two non-adjacent arm pieces below 0.
+    SelfCollision,
+}
+
+impl Check {
+    /// A joint limit (velocity, acceleration, jerk, position), not a clearance.
+    #[must_use]
+    pub fn is_limit(self) -> bool {
+        matches!(
+            self,
+            Self::Velocity | Self::Acceleration | Self::Jerk | Self::Position
+        )
+    }
+
+    /// Its key in `report.json` (`failures[].kind`): `velocity-limit`, `acceleration-limit`,
+    /// `jerk-limit`, `position-limit`, `tool-clearance`, `arm-clearance`,
+    /// `ground-clearance`, `self-collision`.
+    #[must_use]
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Velocity => "velocity-limit",
+            Self::Acceleration => "acceleration-limit",
+            Self::Jerk => "jerk-limit",
+            Self::Position => "position-limit",
+            Self::ToolClearance => "tool-clearance",
+            Self::ArmClearance => "arm-clearance",
+            Self::Ground => "ground-clearance",
+            Self::SelfCollision => "self-collision",
+        }
+    }
+}
+
+/// How a [`Finding`] was established.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Evidence {
+    /// A clearance or slack is negative at a sample: a collision, with its depth.
+    Collision,
+    /// The checked value itself breaks the limit: an exact extremum beyond a joint limit, or
+    /// a sampled clearance at or above 0 but below the required clearance.
+    Violated,
+    /// Every sample passes, but the certified bound between two of them does not (after
+    /// [`MAX_REFINE_DEPTH`] halvings): the trajectory may break the requirement there.
+    Inconclusive,
+}
+
+impl Evidence {
+    /// Its key in `report.json` (`failures[].evidence`): `collision`, `violated`,
+    /// `inconclusive`.
+    #[must_use]
+    pub fn key(self) -> &'static str {
+        match self {
+            Self::Collision => "collision",
+            Self::Violated => "violated",
+            Self::Inconclusive => "inconclusive",
+        }
+    }
+}
+
+/// The physical quantity of a [`Finding`]'s value and limit (SI inside).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Quantity {
+    /// An angle (rad).
+    Angle,
+    /// An angular velocity (rad/s).
+    AngularVelocity,
+    /// An angular acceleration (rad/s²).
+    AngularAcceleration,
+    /// An angular jerk (rad/s³).
+    AngularJerk,
+    /// A length (m), or a slack of the arm model (m, scaled as [`crate::arm`] says).
+    Length,
+}
+
+impl Quantity {
+    /// `x` (SI) as text in `f`'s units with the unit, at [`crate::display`] precision.
+    #[must_use]
+    pub fn text(self, f: &Format, x: f64) -> String {
+        match self {
+            Self::Angle => f.angle(x),
+            Self::AngularVelocity => f.angular_velocity(x),
+            Self::AngularAcceleration => f.angular_acceleration(x),
+            Self::AngularJerk => f.angular_jerk(x),
+            Self::Length => f.length(x),
+        }
+    }
+
+    /// `x` (SI) as a number in `f`'s units, rounded as [`Quantity::text`] prints it.
+    #[must_use]
+    pub fn number(self, f: &Format, x: f64) -> f64 {
+        match self {
+            Self::Length => f.length_number(x),
+            _ => f.angle_number(x),
+        }
+    }
+
+    /// The unit of [`Quantity::number`] in `f`'s units, ASCII (`deg/s^2`, `cm`).
+    #[must_use]
+    pub fn unit(self, f: &Format) -> String {
+        let au = f.angle_unit();
+        match self {
+            Self::Angle => au.to_string(),
+            Self::AngularVelocity => format!("{au}/s"),
+            Self::AngularAcceleration => format!("{au}/s^2"),
+            Self::AngularJerk => format!("{au}/s^3"),
+            Self::Length => f.length_unit().to_string(),
+        }
+    }
+}
+
+/// Where and when a [`Finding`] happens.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum Site {
+    /// A joint limit: the joint and segment (0-based), and the time of the extremum (s; `None`
+    /// for the position limits, whose margin is per segment).
+    Joint {
+        /// Joint (0-based).
+        joint: usize,
+        /// Segment (0-based).
+        segment: usize,
+        /// Time from the trajectory start (s).
+        time: Option<f64>,
+    },
+    /// A closest approach: what was closest, the time of the closest sample (s), and the
+    /// clearance or slack sampled there (SI).
+    Approach {
+        /// What was closest (obstacle and arm piece, the ground, two arm pieces).
+        contact: Contact,
+        /// Time of the closest sample from the trajectory start (s).
+        time: f64,
+        /// Smallest clearance or slack at the samples (m).
+        sampled: f64,
+    },
+}
+
+impl Site {
+    /// The time of the finding (s), when it has one.
+    #[must_use]
+    pub fn time(&self) -> Option<f64> {
+        match *self {
+            Self::Joint { time, .. } => time,
+            Self::Approach { time, .. } => Some(time),
+        }
+    }
+}
+
+/// One failed check of a [`Verification`], as data and as a sentence: the one list that the
+/// console, `report.json`, `report.md`, `report.html`, `path.svg` and the tour all render
+/// ([`Verification::findings`]), so that they cannot disagree.
+///
+/// `value` is what was checked against `limit`:
+/// - rate limits: the peak |value| (fails above the limit by more than [`LIMIT_SLACK`]
+///   relative);
+/// - position limits: how far the joint goes beyond them (limit 0; fails above
+///   [`dh_kin::LIMIT_TOLERANCE`]);
+/// - tool and arm clearance: the certified lower bound between samples, against the required
+///   clearance `planner.clearance` (fails below it: the required clearance is the contract,
+///   for the arm as for the tool);
+/// - ground and self: the certified lower bound of the slack, against 0 (fails below it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Finding {
+    /// The check that fails.
+    pub check: Check,
+    /// How it was established.
+    pub evidence: Evidence,
+    /// The quantity of `value`, `limit` and a sampled clearance.
+    pub quantity: Quantity,
+    /// The value checked (SI, see the type's docs).
+    pub value: f64,
+    /// The limit it breaks (SI).
+    pub limit: f64,
+    /// Where and when.
+    pub site: Site,
+    /// The same as a sentence, in the units [`Verification::findings`] was given, at
+    /// [`crate::display`] precision.
+    pub message: String,
+}
+
+impl Finding {
+    /// The sentence of a finding, from its data alone, in `f`'s units.
+    fn sentence(&self, f: &Format) -> String {
+        let q = |x: f64| self.quantity.text(f, x);
+        let name = match self.check {
+            Check::Velocity => "velocity",
+            Check::Acceleration => "acceleration",
+            Check::Jerk => "jerk",
+            _ => "",
+        };
+        match self.site {
+            Site::Joint {
+                joint,
+                segment,
+                time,
+            } => {
+                let (j, s) = (joint + 1, segment + 1);
+                if self.check == Check::Position {
+                    format!(
+                        "joint {j} leaves its position limits by {} in segment {s}",
+                        q(self.value)
+                    )
+                } else {
+                    format!(
+                        "joint {j} {name} {} exceeds its limit {} in segment {s} at t = {}",
+                        q(self.value),
+                        q(self.limit),
+                        display::time(time.unwrap_or(0.0))
+                    )
+                }
+            }
+            Site::Approach {
+                contact,
+                time,
+                sampled,
+            } => {
+                let t = display::time(time);
+                match contact {
+                    Contact::Obstacle { obstacle: o, piece } => {
+                        if self.check == Check::ToolClearance {
+                            self.tool_sentence(f, o, &t, sampled)
+                        } else {
+                            self.arm_sentence(f, o, piece.map_or(0, |i| i + 1), &t, sampled)
+                        }
+                    }
+                    _ => {
+                        let what = if self.check == Check::Ground {
+                            "the ground"
+                        } else {
+                            "itself"
+                        };
+                        let contact = contact.describe();
+                        if self.evidence == Evidence::Collision {
+                            format!(
+                                "collision: the arm meets {what} at t = {t}: {contact} (by {})",
+                                q(-sampled)
+                            )
+                        } else {
+                            format!(
+                                "the arm may touch {what} between samples near t = {t}: \
+                                 {contact} (sampled slack {}, certified bound {}: inconclusive)",
+                                q(sampled),
+                                q(self.value)
+                            )
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The sentence of a tool-clearance finding near `obstacles[o]` at time `t`.
+    fn tool_sentence(&self, f: &Format, o: usize, t: &str, sampled: f64) -> String {
+        let required = f.length(self.limit);
+        match self.evidence {
+            Evidence::Collision => format!(
+                "collision: the tool point is inside `obstacles[{o}]` by {} at t = {t} \
+                 (required clearance {required})",
+                f.length(-sampled)
+            ),
+            Evidence::Violated => format!(
+                "the tool point comes within {} of `obstacles[{o}]` at t = {t} (required \
+                 clearance {required})",
+                f.length(sampled)
+            ),
+            Evidence::Inconclusive => format!(
+                "the tool point may come within {} of `obstacles[{o}]` between samples near \
+                 t = {t} (sampled {}, required clearance {required}; the certified bound is \
+                 inconclusive)",
+                f.length(self.value.max(0.0)),
+                f.length(sampled)
+            ),
+        }
+    }
+
+    /// The sentence of an arm-clearance finding of arm piece `piece` (1-based) near
+    /// `obstacles[o]` at time `t`.
+    fn arm_sentence(&self, f: &Format, o: usize, piece: usize, t: &str, sampled: f64) -> String {
+        match self.evidence {
+            Evidence::Collision => format!(
+                "collision: arm piece {piece} (counted from the base) penetrates \
+                 `obstacles[{o}]` by {} at t = {t}",
+                f.length(-sampled)
+            ),
+            Evidence::Violated => format!(
+                "arm piece {piece} (counted from the base) comes within {} of \
+                 `obstacles[{o}]` at t = {t}, closer than the required {}",
+                f.length(sampled),
+                f.length(self.limit)
+            ),
+            Evidence::Inconclusive => format!(
+                "arm piece {piece} (counted from the base) may touch `obstacles[{o}]` \
+                 between samples near t = {t} (required clearance {}, sampled clearance {}, \
+                 certified bound {}: inconclusive)",
+                f.length(self.limit),
+                f.length(sampled),
+                f.length(self.value)
+            ),
+        }
     }
 }
 

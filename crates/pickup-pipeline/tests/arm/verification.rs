@@ -102,3 +102,89 @@ fn verification_catches_the_tool_passing_through_the_upper_arm() {
     let text = v.violations(Units::default()).join("\n");
     assert!(text.contains("itself"), "{text}");
 }
+
+#[test]
+fn the_console_and_report_json_list_the_same_findings_of_a_failing_plan() {
+    // Experiment 2 planned (exact rest-to-rest), then its trajectory verified again with
+    // rate limits at half its largest use and a required clearance 5 mm above the tool's and the arm's
+    // closest approach: the limits, the tool and the arm fail at once, the arm clear of the
+    // pole (certified bound >= 0) but closer than required, the case report.json used to
+    // leave out.
+    let mut s = pickup_pipeline::scenario::parse(
+        include_str!("../../../../scenarios/paper/general-obstacle.toml"),
+        "general-obstacle.toml",
+        "general-obstacle",
+    )
+    .expect("the paper's scenario");
+    s.timing.method = pickup_pipeline::scenario::TimingMethod::Exact;
+    s.timing.motion = pickup_pipeline::scenario::Motion::RestToRest;
+    let mut o = pickup_pipeline::run::plan(&s).expect("experiment 2 plans");
+    assert!(o.verified());
+    let links = o.verification.links.expect("an obstacle");
+    let tool = o.verification.tool.expect("an obstacle");
+    assert!(links.lower_bound >= 0.0, "{links:?}");
+    let required = tool.clearance.max(links.clearance) + 0.005;
+    let fields = pickup_pipeline::run::obstacle_fields(&o.scenario.obstacles).expect("fields");
+    let refs: Vec<&dyn DistanceField> = fields.iter().map(AsRef::as_ref).collect();
+    // Limits at half the largest use of each: every rate ratio doubles, the worst to 2.
+    let mut tight = o.robot.clone();
+    let (rv, ra) = (
+        o.verification.max_velocity_ratio(),
+        o.verification.max_acceleration_ratio(),
+    );
+    assert!(rv > 0.0 && ra > 0.0);
+    for v in &mut tight.max_velocity {
+        *v *= 0.5 * rv;
+    }
+    for a in &mut tight.max_acceleration {
+        *a *= 0.5 * ra;
+    }
+    let model =
+        ArmModel::new(tight.chain(), &refs, tight.link_radius, required).expect("the model");
+    let v = verify(&tight, &o.trajectory, &model, o.scenario.output.sample_rate).expect("verify");
+    o.verification = v;
+    o.robot = tight;
+    o.scenario.planner.clearance = required;
+    assert!(!o.verified());
+    let ratio = o.verification.max_velocity_ratio();
+    assert!((ratio - 2.0).abs() < 1e-9, "{ratio}");
+
+    let json = pickup_pipeline::report::json(&o);
+    let kinds: Vec<&str> = json.failures.iter().map(|f| f.kind.as_str()).collect();
+    assert_eq!(
+        kinds,
+        [
+            "velocity-limit",
+            "acceleration-limit",
+            "tool-clearance",
+            "arm-clearance"
+        ]
+    );
+    let arm = &json.failures[3];
+    let (value, limit) = (arm.value.expect("value"), arm.limit.expect("limit"));
+    assert!(value >= 0.0 && value < limit, "{arm:?}");
+    let f = pickup_pipeline::display::Format::new(o.scenario.units);
+    // The required clearance in the file's unit, as the one rounding writes it.
+    assert_eq!(
+        limit.to_bits(),
+        f.length_number(required).to_bits(),
+        "{limit}"
+    );
+    // The console's verdict, report.json's failures and its violations: the same sentences
+    // in the same order.
+    let messages: Vec<&str> = json.failures.iter().map(|f| f.message.as_str()).collect();
+    assert_eq!(json.verification.violations, messages);
+    let verdict = pickup_pipeline::summary::verdict(&o);
+    let console: Vec<&str> = verdict
+        .lines
+        .iter()
+        .filter_map(|l| l.strip_prefix("  - "))
+        .collect();
+    assert_eq!(console, messages);
+    let tables = pickup_pipeline::report::tables(&o);
+    let markdown = pickup_pipeline::report::markdown(&o);
+    for m in &messages {
+        assert!(tables.contains(m), "console tables lack: {m}");
+        assert!(markdown.contains(m), "report.md lacks: {m}");
+    }
+}

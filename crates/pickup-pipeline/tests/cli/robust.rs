@@ -278,13 +278,28 @@ fn a_verification_failure_lists_each_violation_with_its_data() {
         "{arm}"
     );
     assert!(f(&arm["value"]) < f(&arm["limit"]));
-    assert_eq!(
-        failures.len(),
-        j["verification"]["violations"]
-            .as_array()
-            .expect("violations")
-            .len()
-    );
+    // One list: report.json's failures carry the sentences of its violations, in order, and
+    // the console's error lists the same.
+    let messages: Vec<&str> = failures
+        .iter()
+        .map(|f| f["message"].as_str().expect("message"))
+        .collect();
+    let violations: Vec<&str> = j["verification"]["violations"]
+        .as_array()
+        .expect("violations")
+        .iter()
+        .map(|v| v.as_str().expect("a sentence"))
+        .collect();
+    assert_eq!(messages, violations);
+    let console: Vec<&str> = r
+        .stderr
+        .lines()
+        .skip_while(|l| !l.contains("fails verification"))
+        .skip(1)
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect();
+    assert_eq!(console, messages, "{}", r.stderr);
     // A failed verification still writes the whole set.
     assert_eq!(
         names(&out),
