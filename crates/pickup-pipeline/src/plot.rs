@@ -973,13 +973,13 @@ fn arm_place(o: &Outcome, t: f64, piece: Option<usize>, obstacle: usize) -> Opti
 fn moments(o: &Outcome) -> Moments {
     let v = &o.verification;
     let f = Format::new(o.scenario.units);
-    // The findings of verification ([`crate::verify::Verification::findings`]), each with a short label;
-    // the position limits have no instant.
+    // The findings of verification ([`crate::verify::Verification::findings`]), each with a
+    // short label.
     let violations = v
         .findings(o.scenario.units)
         .into_iter()
-        .filter_map(|finding| {
-            let t = finding.site.time()?;
+        .map(|finding| {
+            let t = finding.site.time();
             let joint = match finding.site {
                 Site::Joint { joint, .. } => joint + 1,
                 Site::Approach { .. } => 0,
@@ -996,7 +996,7 @@ fn moments(o: &Outcome) -> Moments {
                 Site::Joint { .. } => String::new(),
             };
             let collision = finding.evidence == Evidence::Collision;
-            Some(match finding.check {
+            match finding.check {
                 Check::ArmClearance => (
                     t,
                     match finding.evidence {
@@ -1024,6 +1024,7 @@ fn moments(o: &Outcome) -> Moments {
                     };
                     (t, label, None)
                 }
+                Check::Position => (t, format!("joint {joint} beyond its position limits"), None),
                 _ => {
                     let name = match finding.check {
                         Check::Velocity => "velocity",
@@ -1032,7 +1033,7 @@ fn moments(o: &Outcome) -> Moments {
                     };
                     (t, format!("joint {joint} {name} over its limit"), None)
                 }
-            })
+            }
         })
         .collect();
     Moments {

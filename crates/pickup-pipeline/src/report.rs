@@ -412,7 +412,7 @@ fn finding_json(finding: &Finding, f: &Format) -> JsonFailure {
         kind: finding.check.key().into(),
         message: finding.message.clone(),
         evidence: Some(finding.evidence.key().into()),
-        time: finding.site.time().map(display::time_number),
+        time: Some(display::time_number(finding.site.time())),
         value: Some(q.number(f, finding.value)),
         limit: Some(q.number(f, finding.limit)),
         unit: Some(q.unit(f)),
@@ -525,7 +525,7 @@ pub fn json(o: &Outcome) -> JsonReport {
             min_link_clearance_bound: v.links.map(|a| f.length_number(a.lower_bound)),
             collision_free: v.collision_free(),
             within_limits: v.within_limits(),
-            min_position_margin: v.position_margin.map(|(_, _, m)| f.angle_number(m)),
+            min_position_margin: v.position_margin.map(|p| f.angle_number(p.margin)),
             samples: v.samples,
             sample_rate: s.output.sample_rate,
             violations: v.violations(s.units),
@@ -878,7 +878,7 @@ pub fn write_failed(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::verify::{Approach, BodyApproach, LimitUse};
+    use crate::verify::{Approach, BodyApproach, LimitUse, PositionMargin};
 
     /// Experiment 2's file (cm, deg), for its units.
     fn scenario() -> Scenario {
@@ -936,7 +936,12 @@ mod tests {
                 link: Some(2),
             }),
             required_clearance: 0.001,
-            position_margin: Some((3, 1, -0.01)),
+            position_margin: Some(PositionMargin {
+                joint: 3,
+                segment: 1,
+                time: 0.6,
+                margin: -0.01,
+            }),
             ground: Some(BodyApproach {
                 slack: -0.003,
                 lower_bound: -0.0031,
@@ -1017,6 +1022,15 @@ mod tests {
         assert_eq!(json[0].segment, Some(3));
         assert_eq!(json[0].unit.as_deref(), Some("deg/s"));
         assert_eq!(json[0].value, Some(143.239));
+        // The position limit: how far beyond (0.01 rad in deg), where and when.
+        assert_eq!((json[2].joint, json[2].segment), (Some(4), Some(2)));
+        assert_eq!((json[2].value, json[2].limit), (Some(0.573), Some(0.0)));
+        assert_eq!(json[2].time, Some(0.6));
+        assert!(
+            text[2].ends_with("by 0.573 deg in segment 2 at t = 0.6000 s"),
+            "{}",
+            text[2]
+        );
         // Ground and self: named pieces, the self pair inconclusive.
         assert_eq!(json[5].arm_piece, Some(2));
         assert_eq!(json[5].evidence.as_deref(), Some("collision"));
@@ -1055,7 +1069,9 @@ mod tests {
         let mut v = failing();
         v.velocity = None;
         v.jerk = None;
-        v.position_margin = Some((3, 1, 0.1));
+        v.position_margin = v
+            .position_margin
+            .map(|p| PositionMargin { margin: 0.1, ..p });
         v.tool = None;
         v.links = v.links.map(|a| Approach {
             lower_bound: 0.001,

@@ -56,6 +56,19 @@ impl LimitUse {
     }
 }
 
+/// The closest a joint comes to its position limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionMargin {
+    /// Joint (0-based).
+    pub joint: usize,
+    /// Segment (0-based).
+    pub segment: usize,
+    /// Time of the extreme position from the trajectory start (s).
+    pub time: f64,
+    /// Distance to the nearer limit (rad; negative outside).
+    pub margin: f64,
+}
+
 /// A closest approach to an obstacle.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Approach {
@@ -92,9 +105,8 @@ pub struct Verification {
     pub links: Option<Approach>,
     /// Required clearance around the tool point and the whole arm's surface (m).
     pub required_clearance: f64,
-    /// Smallest distance of any joint to its position limits over the trajectory (rad,
-    /// exact; negative outside): `(joint, segment, margin)`.
-    pub position_margin: Option<(usize, usize, f64)>,
+    /// Smallest distance of any joint to its position limits over the trajectory (exact).
+    pub position_margin: Option<PositionMargin>,
     /// Closest approach to the ground (slack, see [`crate::arm`]); `None` without ground.
     pub ground: Option<BodyApproach>,
     /// Closest approach of two non-adjacent arm pieces (slack, see [`crate::arm`]); `None`
@@ -190,26 +202,26 @@ impl Verification {
                     site: Site::Joint {
                         joint: u.joint,
                         segment: u.segment,
-                        time: Some(u.time),
+                        time: u.time,
                     },
                     message: String::new(),
                 });
             }
         }
-        if let Some((joint, segment, m)) = self
+        if let Some(p) = self
             .position_margin
-            .filter(|&(_, _, m)| below(m, -dh_kin::LIMIT_TOLERANCE))
+            .filter(|p| below(p.margin, -dh_kin::LIMIT_TOLERANCE))
         {
             out.push(Finding {
                 check: Check::Position,
                 evidence: Evidence::Violated,
                 quantity: Quantity::Angle,
-                value: -m,
+                value: -p.margin,
                 limit: 0.0,
                 site: Site::Joint {
-                    joint,
-                    segment,
-                    time: None,
+                    joint: p.joint,
+                    segment: p.segment,
+                    time: p.time,
                 },
                 message: String::new(),
             });
@@ -427,15 +439,14 @@ impl Quantity {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub enum Site {
-    /// A joint limit: the joint and segment (0-based), and the time of the extremum (s; `None`
-    /// for the position limits, whose margin is per segment).
+    /// A joint limit: the joint and segment (0-based), and the time of the extremum (s).
     Joint {
         /// Joint (0-based).
         joint: usize,
         /// Segment (0-based).
         segment: usize,
-        /// Time from the trajectory start (s).
-        time: Option<f64>,
+        /// Time of the extremum from the trajectory start (s).
+        time: f64,
     },
     /// A closest approach: what was closest, the time of the closest sample (s), and the
     /// clearance or slack sampled there (SI).
@@ -450,12 +461,11 @@ pub enum Site {
 }
 
 impl Site {
-    /// The time of the finding (s), when it has one.
+    /// The time of the finding from the trajectory start (s).
     #[must_use]
-    pub fn time(&self) -> Option<f64> {
+    pub fn time(&self) -> f64 {
         match *self {
-            Self::Joint { time, .. } => time,
-            Self::Approach { time, .. } => Some(time),
+            Self::Joint { time, .. } | Self::Approach { time, .. } => time,
         }
     }
 }
@@ -508,18 +518,17 @@ impl Finding {
                 segment,
                 time,
             } => {
-                let (j, s) = (joint + 1, segment + 1);
+                let (j, s, t) = (joint + 1, segment + 1, display::time(time));
                 if self.check == Check::Position {
                     format!(
-                        "joint {j} leaves its position limits by {} in segment {s}",
+                        "joint {j} leaves its position limits by {} in segment {s} at t = {t}",
                         q(self.value)
                     )
                 } else {
                     format!(
-                        "joint {j} {name} {} exceeds its limit {} in segment {s} at t = {}",
+                        "joint {j} {name} {} exceeds its limit {} in segment {s} at t = {t}",
                         q(self.value),
-                        q(self.limit),
-                        display::time(time.unwrap_or(0.0))
+                        q(self.limit)
                     )
                 }
             }
@@ -857,7 +866,7 @@ pub fn verify(
     let mut acceleration: Option<LimitUse> = None;
     let mut jerk: Option<LimitUse> = None;
     let mut peak_speed = Vec::with_capacity(trajectory.segments().len());
-    let mut position_margin: Option<(usize, usize, f64)> = None;
+    let mut position_margin: Option<PositionMargin> = None;
     for (s, seg) in trajectory.segments().iter().enumerate() {
         let start = trajectory.segment_starts()[s];
         let mut speeds = Vec::with_capacity(seg.joints().len());
@@ -867,9 +876,18 @@ pub fn verify(
             let range = q.position_extrema();
             let (lo, hi) = (range.min.value, range.max.value);
             let limits = &robot.chain().joints()[j];
-            let margin = (lo - limits.min).min(limits.max - hi);
-            if position_margin.is_none_or(|(_, _, m)| margin < m) {
-                position_margin = Some((j, s, margin));
+            let (margin, at) = if lo - limits.min <= limits.max - hi {
+                (lo - limits.min, range.min.time)
+            } else {
+                (limits.max - hi, range.max.time)
+            };
+            if position_margin.is_none_or(|p| margin < p.margin) {
+                position_margin = Some(PositionMargin {
+                    joint: j,
+                    segment: s,
+                    time: start + at,
+                    margin,
+                });
             }
             for (slot, ext, limit) in [
                 (&mut velocity, p.velocity, robot.max_velocity[j]),
