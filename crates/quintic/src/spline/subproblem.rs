@@ -292,7 +292,16 @@ pub(crate) fn solve_counted(
                     &[]
                 };
                 for &s in grid.iter().chain(&critical[..count]).chain(ends) {
-                    add_collocation_rows(&mut rows, constraints.len(), &c, s, &scale, rho);
+                    let facing_only = free.is_none();
+                    add_collocation_rows(
+                        &mut rows,
+                        constraints.len(),
+                        &c,
+                        s,
+                        &scale,
+                        rho,
+                        facing_only,
+                    );
                 }
                 constraints.push(c);
             }
@@ -350,7 +359,7 @@ pub(crate) fn solve_counted(
             let at_knot = c.order != Order::Jerk && (s <= 0.0 || s >= 1.0);
             if value > c.limit * (1.0 + CUT_TOLERANCE) && !at_knot {
                 violated = true;
-                add_collocation_rows(&mut rows, index, c, s, &scale, rho);
+                add_collocation_rows(&mut rows, index, c, s, &scale, rho, false);
             }
         }
         // The clearance rows: violated at the trial point?
@@ -640,7 +649,10 @@ fn solve_qp(
 }
 
 /// Adds the (up to two) rows `±(g + ∇g · S y) / L <= 1` of constraint `index` at phase
-/// `s`, leaving out a sign that cannot become active inside the box `|y| <= rho`.
+/// `s`, leaving out a sign that cannot become active inside the box `|y| <= rho` and, when
+/// `facing_only`, a sign the current value `g` points away from (`±g < 0`: the quantity
+/// would have to change sign and then reach the opposite limit in one step; should a trial
+/// do so, the correction rounds put a cutting plane at its peak).
 fn add_collocation_rows(
     rows: &mut Rows,
     index: usize,
@@ -648,6 +660,7 @@ fn add_collocation_rows(
     s: f64,
     scale: &[f64],
     rho: f64,
+    facing_only: bool,
 ) {
     let sens = c.piece.sensitivity(c.order, s);
     let g = sens.value / c.limit;
@@ -663,7 +676,7 @@ fn add_collocation_rows(
         }
     }
     for sign in [1.0, -1.0] {
-        if sign * g + reach < 1.0 {
+        if sign * g + reach < 1.0 || (facing_only && sign * g < 0.0) {
             continue;
         }
         let mut signed = entries;
