@@ -54,6 +54,17 @@ const CLEARANCE_PUSH: f64 = 0.5;
 /// and 18 % fewer interior-point iterations than 1e-3 for totals within 2e-4 relative.
 const SOLVER_TOLERANCE: f64 = 3e-3;
 
+/// Ruiz equilibration rounds of clarabel's set-up for fixed knots (its default 10, kept
+/// for free knots). Measured (callgrind, experiment 2 with and without the jerk limit):
+/// 10 rounds 0.978 G instructions (each round a pass over the KKT data, 8 % of the
+/// instructions at 10), 2 rounds 0.881 G, 1 round 0.826 G (fewer interior-point
+/// iterations, 677 against 798), none 0.919 G; on the 25-waypoint sine sweep 3.580 G,
+/// 3.108 G, 2.830 G; the totals within 2e-4 relative. One round would be cheaper still,
+/// but the `optimal` run seeded from it then breaks the stall test of
+/// `tests/spline_optimal.rs` (the patient run stops one subproblem before the stalling
+/// one), so two.
+const EQUILIBRATION_ROUNDS: u32 = 2;
+
 /// Relative accuracy asked of clarabel for free knots (the clearance rows).
 const FREE_SOLVER_TOLERANCE: f64 = 1e-7;
 
@@ -328,13 +339,19 @@ pub(crate) fn solve_counted(
     let p = CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), diag);
     let mut best: Option<Vec<f64>> = None;
     let mut first: Option<Vec<f64>> = None;
+    let accuracy = if free.is_some() {
+        Accuracy {
+            tolerance: FREE_SOLVER_TOLERANCE,
+            equilibration_rounds: DefaultSettings::<f64>::default().equilibrate_max_iter,
+        }
+    } else {
+        Accuracy {
+            tolerance: SOLVER_TOLERANCE,
+            equilibration_rounds: EQUILIBRATION_ROUNDS,
+        }
+    };
     for round in 0..=options.max_cut_rounds {
-        let tolerance = if free.is_some() {
-            FREE_SOLVER_TOLERANCE
-        } else {
-            SOLVER_TOLERANCE
-        };
-        match solve_qp(&p, &q, &rows, n, tolerance, options, deadline, counts) {
+        match solve_qp(&p, &q, &rows, n, accuracy, options, deadline, counts) {
             Some(y) => {
                 if first.is_none() {
                     first = Some(y.clone());
@@ -589,6 +606,15 @@ struct RowInfo {
     base: f64,
 }
 
+/// What clarabel is asked for in [`solve_qp`].
+#[derive(Debug, Clone, Copy)]
+struct Accuracy {
+    /// Relative accuracy (gap and feasibility).
+    tolerance: f64,
+    /// Ruiz equilibration rounds of the set-up.
+    equilibration_rounds: u32,
+}
+
 /// Solves `min ½ yᵀ P y + qᵀ y` s.t. `rows` with clarabel, counting the solve in `counts`.
 #[allow(clippy::too_many_arguments)]
 fn solve_qp(
@@ -596,7 +622,7 @@ fn solve_qp(
     q: &[f64],
     rows: &Rows,
     n: usize,
-    tolerance: f64,
+    accuracy: Accuracy,
     options: &SplineOptions,
     deadline: Option<std::time::Instant>,
     counts: &mut SolveCounts,
@@ -625,11 +651,12 @@ fn solve_qp(
         max_iter: options.solver_max_iterations,
         time_limit,
         max_threads: 1,
-        tol_gap_abs: tolerance,
-        tol_gap_rel: tolerance,
-        tol_feas: tolerance,
+        tol_gap_abs: accuracy.tolerance,
+        tol_gap_rel: accuracy.tolerance,
+        tol_feas: accuracy.tolerance,
         // Refinement doubles the cost of a solve; the step is certified exactly afterwards.
         iterative_refinement_enable: false,
+        equilibrate_max_iter: accuracy.equilibration_rounds,
         ..DefaultSettings::default()
     };
     let mut solver = DefaultSolver::new(p, q, &a, &rows.b, &cones, settings).ok()?;
