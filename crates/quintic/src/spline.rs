@@ -48,8 +48,14 @@
 //!    the acceleration and jerk, and the total `Σ h_i / (1 + w_i)` is convex with an exact
 //!    second-order term (on experiment 2 this took 18 subproblems to 11, 87 QP solves to
 //!    53). With a box trust region of radius `ρ` (relative to `1/h_i`, `vmax_j`, `amax_j`)
-//!    and a small proximal term this is a sparse QP, solved by `clarabel`. Rows that cannot become active inside the box are left out,
-//!    so the subproblem has a few rows per piece.
+//!    and a small proximal term this is a sparse QP, solved by `clarabel`. Rows that cannot
+//!    become active inside the box are left out, and so is the collocation row of the
+//!    limit the current value points away from (a velocity now positive keeps its upper
+//!    row only; should a trial swing to the opposite limit, the correction rounds below put
+//!    a cutting plane there): the subproblem has a few rows per piece. The cost of a solve
+//!    is about proportional to its rows (measured: 3 k instructions per collocation row
+//!    and interior-point iteration), and the one-sided rows took experiment 2 from 1.279 G
+//!    to 0.978 G instructions for the same totals.
 //!    **Correction rounds** (at most [`SplineOptions::max_cut_rounds`]) then evaluate the
 //!    trial spline exactly: where a true peak of a trial piece exceeds its limit, a row is
 //!    added at that phase (a cutting plane: the grid only samples "for every phase"), and
@@ -87,11 +93,18 @@
 //! typed status instead of failing silently. No alternative solver was measured. Its
 //! settings were (callgrind, experiment 2): the tolerance 1e-3 instead of 1e-5 saves a
 //! quarter of the instructions for the same totals, 3e-3 another sixth for totals within
-//! the stall rule's 1e-4 relative; switching off equilibration or
-//! presolve changes nothing measurable; the set-up of each solve (AMD ordering, symbolic
-//! factorisation, about a quarter of its cost) cannot be reused between correction rounds,
-//! which add rows. A QP solver with warm starts (an active-set or ADMM method) could reuse
-//! the previous round's solution; that was not tried.
+//! the stall rule's 1e-4 relative; two Ruiz equilibration rounds instead of ten another
+//! tenth (`EQUILIBRATION_ROUNDS` in `spline/subproblem.rs`); presolve off changes nothing.
+//! The set-up of each solve (AMD ordering, symbolic factorisation, equilibration, about 30 %
+//! of its cost) is not reused between correction rounds: clarabel's `update_A` / `update_b`
+//! keep the sparsity pattern, and the rounds add cutting-plane rows (2-53 per round on
+//! experiment 2). Slots reserved for them (a row per constraint and sign, overwritten by a
+//! cut of that constraint) would cost about as much per interior-point iteration as real
+//! rows (measured: duplicated collocation rows 3 k instructions per row and iteration),
+//! more than the set-up they save at 4-5 solves per subproblem (not built; see
+//! docs/BENCHMARKS.md, "smooth motion, session 4"). A QP solver with warm starts (an
+//! active-set or ADMM method) could reuse the previous round's solution; that was not
+//! tried.
 //!
 //! # Free knots
 //!

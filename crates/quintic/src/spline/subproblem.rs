@@ -19,7 +19,10 @@
 //! for the same optimum (3.4084 s, 3.6403 s). Every
 //! row is one collocation constraint `±(g + ∇g · S y) <= L`, divided by the limit `L`; a row
 //! that cannot become active anywhere in the box (`±g + ρ Σ |∇g S| < L`) is left out, which
-//! does not change the subproblem. Knot velocities and accelerations are bounded exactly by
+//! does not change the subproblem. With fixed knots a collocation row whose current value
+//! points away from its limit (`±g < 0`) is left out too (the cutting planes of the
+//! correction rounds keep both signs): on experiment 2 that saves a quarter of the rows
+//! for the same totals. Knot velocities and accelerations are bounded exactly by
 //! the box (they are variables).
 
 use clarabel::algebra::CscMatrix;
