@@ -19,7 +19,10 @@
 //! for the same optimum (3.4084 s, 3.6403 s). Every
 //! row is one collocation constraint `±(g + ∇g · S y) <= L`, divided by the limit `L`; a row
 //! that cannot become active anywhere in the box (`±g + ρ Σ |∇g S| < L`) is left out, which
-//! does not change the subproblem. Knot velocities and accelerations are bounded exactly by
+//! does not change the subproblem. With fixed knots a collocation row whose current value
+//! points away from its limit (`±g < 0`) is left out too (the cutting planes of the
+//! correction rounds keep both signs): on experiment 2 that saves a quarter of the rows
+//! for the same totals. Knot velocities and accelerations are bounded exactly by
 //! the box (they are variables).
 
 use clarabel::algebra::CscMatrix;
@@ -53,6 +56,17 @@ const CLEARANCE_PUSH: f64 = 0.5;
 /// rule's own 1e-4 relative; on the synthetic sweeps of 25 and 50 waypoints 3e-3 takes 8 %
 /// and 18 % fewer interior-point iterations than 1e-3 for totals within 2e-4 relative.
 const SOLVER_TOLERANCE: f64 = 3e-3;
+
+/// Ruiz equilibration rounds of clarabel's set-up for fixed knots (its default 10, kept
+/// for free knots). Measured (callgrind, experiment 2 with and without the jerk limit):
+/// 10 rounds 0.978 G instructions (each round a pass over the KKT data, 8 % of the
+/// instructions at 10), 2 rounds 0.881 G, 1 round 0.826 G (fewer interior-point
+/// iterations, 677 against 798), none 0.919 G; on the 25-waypoint sine sweep 3.580 G,
+/// 3.108 G, 2.830 G; the totals within 2e-4 relative. One round would be cheaper still,
+/// but the `optimal` run seeded from it then breaks the stall test of
+/// `tests/spline_optimal.rs` (the patient run stops one subproblem before the stalling
+/// one), so two.
+const EQUILIBRATION_ROUNDS: u32 = 2;
 
 /// Relative accuracy asked of clarabel for free knots (the clearance rows).
 const FREE_SOLVER_TOLERANCE: f64 = 1e-7;
@@ -292,7 +306,16 @@ pub(crate) fn solve_counted(
                     &[]
                 };
                 for &s in grid.iter().chain(&critical[..count]).chain(ends) {
-                    add_collocation_rows(&mut rows, constraints.len(), &c, s, &scale, rho);
+                    let facing_only = free.is_none();
+                    add_collocation_rows(
+                        &mut rows,
+                        constraints.len(),
+                        &c,
+                        s,
+                        &scale,
+                        rho,
+                        facing_only,
+                    );
                 }
                 constraints.push(c);
             }
@@ -319,13 +342,19 @@ pub(crate) fn solve_counted(
     let p = CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), diag);
     let mut best: Option<Vec<f64>> = None;
     let mut first: Option<Vec<f64>> = None;
+    let accuracy = if free.is_some() {
+        Accuracy {
+            tolerance: FREE_SOLVER_TOLERANCE,
+            equilibration_rounds: DefaultSettings::<f64>::default().equilibrate_max_iter,
+        }
+    } else {
+        Accuracy {
+            tolerance: SOLVER_TOLERANCE,
+            equilibration_rounds: EQUILIBRATION_ROUNDS,
+        }
+    };
     for round in 0..=options.max_cut_rounds {
-        let tolerance = if free.is_some() {
-            FREE_SOLVER_TOLERANCE
-        } else {
-            SOLVER_TOLERANCE
-        };
-        match solve_qp(&p, &q, &rows, n, tolerance, options, deadline, counts) {
+        match solve_qp(&p, &q, &rows, n, accuracy, options, deadline, counts) {
             Some(y) => {
                 if first.is_none() {
                     first = Some(y.clone());
@@ -350,7 +379,7 @@ pub(crate) fn solve_counted(
             let at_knot = c.order != Order::Jerk && (s <= 0.0 || s >= 1.0);
             if value > c.limit * (1.0 + CUT_TOLERANCE) && !at_knot {
                 violated = true;
-                add_collocation_rows(&mut rows, index, c, s, &scale, rho);
+                add_collocation_rows(&mut rows, index, c, s, &scale, rho, false);
             }
         }
         // The clearance rows: violated at the trial point?
@@ -580,6 +609,15 @@ struct RowInfo {
     base: f64,
 }
 
+/// What clarabel is asked for in [`solve_qp`].
+#[derive(Debug, Clone, Copy)]
+struct Accuracy {
+    /// Relative accuracy (gap and feasibility).
+    tolerance: f64,
+    /// Ruiz equilibration rounds of the set-up.
+    equilibration_rounds: u32,
+}
+
 /// Solves `min ½ yᵀ P y + qᵀ y` s.t. `rows` with clarabel, counting the solve in `counts`.
 #[allow(clippy::too_many_arguments)]
 fn solve_qp(
@@ -587,7 +625,7 @@ fn solve_qp(
     q: &[f64],
     rows: &Rows,
     n: usize,
-    tolerance: f64,
+    accuracy: Accuracy,
     options: &SplineOptions,
     deadline: Option<std::time::Instant>,
     counts: &mut SolveCounts,
@@ -616,11 +654,12 @@ fn solve_qp(
         max_iter: options.solver_max_iterations,
         time_limit,
         max_threads: 1,
-        tol_gap_abs: tolerance,
-        tol_gap_rel: tolerance,
-        tol_feas: tolerance,
+        tol_gap_abs: accuracy.tolerance,
+        tol_gap_rel: accuracy.tolerance,
+        tol_feas: accuracy.tolerance,
         // Refinement doubles the cost of a solve; the step is certified exactly afterwards.
         iterative_refinement_enable: false,
+        equilibrate_max_iter: accuracy.equilibration_rounds,
         ..DefaultSettings::default()
     };
     let mut solver = DefaultSolver::new(p, q, &a, &rows.b, &cones, settings).ok()?;
@@ -640,7 +679,10 @@ fn solve_qp(
 }
 
 /// Adds the (up to two) rows `±(g + ∇g · S y) / L <= 1` of constraint `index` at phase
-/// `s`, leaving out a sign that cannot become active inside the box `|y| <= rho`.
+/// `s`, leaving out a sign that cannot become active inside the box `|y| <= rho` and, when
+/// `facing_only`, a sign the current value `g` points away from (`±g < 0`: the quantity
+/// would have to change sign and then reach the opposite limit in one step; should a trial
+/// do so, the correction rounds put a cutting plane at its peak).
 fn add_collocation_rows(
     rows: &mut Rows,
     index: usize,
@@ -648,6 +690,7 @@ fn add_collocation_rows(
     s: f64,
     scale: &[f64],
     rho: f64,
+    facing_only: bool,
 ) {
     let sens = c.piece.sensitivity(c.order, s);
     let g = sens.value / c.limit;
@@ -663,7 +706,7 @@ fn add_collocation_rows(
         }
     }
     for sign in [1.0, -1.0] {
-        if sign * g + reach < 1.0 {
+        if sign * g + reach < 1.0 || (facing_only && sign * g < 0.0) {
             continue;
         }
         let mut signed = entries;
