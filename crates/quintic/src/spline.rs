@@ -90,8 +90,12 @@
 //! duration and the states of two knots of one joint). `clarabel` is a maintained pure-Rust
 //! interior-point solver for cone programmes with sparse LDLᵀ factorisation (no BLAS or C
 //! toolchain), deterministic, with iteration and time limits of its own, and it reports a
-//! typed status instead of failing silently. No alternative solver was measured. Its
-//! settings were (callgrind, experiment 2): the tolerance 1e-3 instead of 1e-5 saves a
+//! typed status instead of failing silently. NLopt's SLSQP (the other candidate)
+//! was measured on the same problem of experiment 2 (docs/MOTION.md, "Which solver"): with
+//! one row per piece at the exact extremum it reaches the same optimum (0.011 % lower) with
+//! 29-43x the instructions, since its QP is dense and grows cubically in the knots; with
+//! collocation rows it violates the limits between them. clarabel's settings were
+//! (callgrind, experiment 2): the tolerance 1e-3 instead of 1e-5 saves a
 //! quarter of the instructions for the same totals, 3e-3 another sixth for totals within
 //! the stall rule's 1e-4 relative; two Ruiz equilibration rounds instead of ten another
 //! tenth (`EQUILIBRATION_ROUNDS` in `spline/subproblem.rs`); presolve off changes nothing.
