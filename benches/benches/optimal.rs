@@ -37,6 +37,32 @@ fn optimal(c: &mut Criterion) {
     .expect("model");
     let couplings = tool_couplings(&robot, scenario.task.tool, &joints[0]).expect("couplings");
     let rate = scenario.output.sample_rate;
+    // The work of one solve, for comparisons that do not depend on the machine's load.
+    {
+        let constraint = ArmClearance::new(&model);
+        let mut certify = |s: &quintic::Spline| {
+            verify(&robot, s.trajectory(), &model, rate)
+                .is_ok_and(|v| v.within_limits() && v.collision_free())
+        };
+        let (_, spline) = optimal_path(
+            &scenario.timing,
+            &joints,
+            &spec.limits,
+            &constraint,
+            &couplings,
+            &mut certify,
+        )
+        .expect("optimal");
+        let (report, counts) = (spline.report(), spline.counts());
+        eprintln!(
+            "optimal_experiment2: total {:.4} s, {} subproblems, {} QP solves, {} interior-point iterations, {} rows",
+            spline.total_duration(),
+            report.iterations,
+            counts.qp_solves,
+            counts.interior_point_iterations,
+            counts.rows
+        );
+    }
     let mut group = c.benchmark_group("optimal");
     group.sample_size(10);
     group.bench_function("optimal_experiment2", |b| {

@@ -404,7 +404,7 @@ impl Spline {
         &self.report
     }
 
-    /// The subproblems' work (zero for [`optimal`], which does not count it).
+    /// The subproblems' work (for [`optimal`]: every stage's, the `smooth` seed's included).
     #[must_use]
     pub fn counts(&self) -> &SolveCounts {
         &self.counts

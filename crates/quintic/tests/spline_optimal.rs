@@ -116,6 +116,13 @@ fn disc_obstacle_free_knots_are_clear_certified_and_faster_than_rest_to_rest() {
     assert!(s.total_duration() < r2r, "{} vs {r2r}", s.total_duration());
     let fixed = smooth(&points, &lim, &SplineOptions::default()).unwrap();
     assert!(s.total_duration() <= fixed.total_duration());
+    // The subproblems' work is counted: every subproblem solved at least one QP, each QP
+    // took at least one interior-point iteration and had rows.
+    let counts = s.counts();
+    assert!(s.report().iterations >= 1);
+    assert!(counts.qp_solves >= s.report().iterations - s.report().solver_failures);
+    assert!(counts.interior_point_iterations >= counts.qp_solves as u64);
+    assert!(counts.rows >= counts.qp_solves as u64);
     eprintln!(
         "free knots {:.4} s, fixed knots {:.4} s, rest-to-rest {r2r:.4} s, {:?}",
         s.total_duration(),

@@ -57,8 +57,8 @@
 
 use super::subproblem::{self, FreeKnots};
 use super::{
-    Iterate, SeedKind, Spline, SplineOptions, SplineReport, StopReason, build, distinct_knots,
-    rest_seed,
+    Iterate, SeedKind, SolveCounts, Spline, SplineOptions, SplineReport, StopReason, build,
+    distinct_knots, rest_seed,
 };
 use crate::{Limits, QuinticError};
 use std::time::{Duration, Instant};
@@ -435,10 +435,11 @@ fn spline_of(
     it: &Iterate,
     limits: &[Limits],
     report: SplineReport,
+    counts: SolveCounts,
 ) -> Result<Spline, QuinticError> {
     let points: Vec<Vec<f64>> = it.p.chunks(it.dof).map(<[f64]>::to_vec).collect();
     let map: Vec<usize> = (0..points.len()).collect();
-    build(&points, &points, &map, it, limits, report)
+    build(&points, &points, &map, it, limits, report).map(|spline| Spline { counts, ..spline })
 }
 
 /// Projects vectors onto the null space of the couplings' coefficient rows.
@@ -563,6 +564,8 @@ struct Run<'a, 'c> {
     margin: f64,
     deadline: Option<Instant>,
     report: SplineReport,
+    /// The convex subproblems' work so far (the `smooth` seed's included).
+    counts: SolveCounts,
 }
 
 impl Run<'_, '_> {
@@ -590,7 +593,8 @@ impl Run<'_, '_> {
 
     /// Whether the caller's `certify` accepts `it` (tightening the margin when not).
     fn certifies(&mut self, it: &Iterate) -> bool {
-        let ok = spline_of(it, self.limits, self.report).is_ok_and(|s| (self.certify)(&s));
+        let ok =
+            spline_of(it, self.limits, self.report, self.counts).is_ok_and(|s| (self.certify)(&s));
         if !ok {
             self.margin *= self.options.margin_growth;
         }
@@ -611,6 +615,10 @@ impl Run<'_, '_> {
             return None;
         }
         let fixed = super::smooth(distinct, self.limits, &self.options.spline).ok()?;
+        let work = fixed.counts();
+        self.counts.qp_solves += work.qp_solves;
+        self.counts.interior_point_iterations += work.interior_point_iterations;
+        self.counts.rows += work.rows;
         let null = NullSpace::new(self.couplings);
         let mut seed = rest.clone();
         seed.h = fixed
@@ -801,13 +809,14 @@ impl Run<'_, '_> {
                 position_scale: position_scale.clone(),
                 margin: self.margin * ROW_MARGIN_FACTOR,
             };
-            let Some(step) = subproblem::solve(
+            let Some(step) = subproblem::solve_counted(
                 &current,
                 self.limits,
                 rho,
                 &opts,
                 self.deadline,
                 Some(&free),
+                &mut self.counts,
             ) else {
                 self.report.solver_failures += 1;
                 rho *= super::REJECT_FACTOR;
@@ -916,6 +925,7 @@ pub fn optimal(
         certify,
         margin: options.clearance_margin,
         deadline: options.max_wall_time.map(|budget| started + budget),
+        counts: SolveCounts::default(),
         report: SplineReport {
             seed: SeedKind::RestToRest,
             seed_total: rest.total(),
@@ -974,7 +984,7 @@ pub fn optimal(
     run.report.seed_total = best.total();
     if best.h.len() == 1 {
         run.report.stop = StopReason::SinglePiece;
-        return spline_of(&best, limits, run.report);
+        return spline_of(&best, limits, run.report, run.counts);
     }
     // Coarse seeds with `initial_knots` interior knots: the best motion so far resampled,
     // and the straight line bent.
@@ -1037,7 +1047,7 @@ pub fn optimal(
     if run.report.iterations >= options.max_total_iterations {
         run.report.stop = StopReason::IterationLimit;
     }
-    spline_of(&best, limits, run.report)
+    spline_of(&best, limits, run.report, run.counts)
 }
 
 #[cfg(test)]

@@ -161,26 +161,8 @@ pub(crate) struct Step {
 /// row's bound is shifted by the linearisation error at the trial point (a second-order
 /// correction: `g(x + d) - g(x) - ∇g d` is kept as a constant). The subproblem is then
 /// solved again; the last solution whose subproblem the solver solved is returned.
-pub(crate) fn solve(
-    it: &Iterate,
-    limits: &[Limits],
-    rho: f64,
-    options: &SplineOptions,
-    deadline: Option<std::time::Instant>,
-    free: Option<&FreeKnots<'_>>,
-) -> Option<Step> {
-    solve_counted(
-        it,
-        limits,
-        rho,
-        options,
-        deadline,
-        free,
-        &mut SolveCounts::default(),
-    )
-}
-
-/// [`solve`], adding the QP solves and interior-point iterations it used to `counts`.
+///
+/// The QP solves, interior-point iterations and rows it used are added to `counts`.
 pub(crate) fn solve_counted(
     it: &Iterate,
     limits: &[Limits],
