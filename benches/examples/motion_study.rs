@@ -22,7 +22,8 @@
 //! in scene order, so any thread count gives the same table (except the wall times).
 //! `MOTION_STUDY_JOINTS=FILE` writes every scene's rest-to-rest joint waypoints (rad), one
 //! JSON object per line, for comparisons outside the repository. `STUDY_VERBOSE` prints every
-//! plan.
+//! plan. `MOTION_STUDY_SEEDS=33,e2` keeps only the listed arm-study seeds (below `SCENES`)
+//! and experiments (`e2`, `e3`).
 #![allow(missing_docs)]
 
 #[path = "arm_scenes/mod.rs"]
@@ -156,18 +157,42 @@ fn paper(file: &str) -> Scenario {
     load(&path).expect("the paper's scenario loads")
 }
 
+/// Which scenes [`scenes`] keeps: `MOTION_STUDY_SEEDS`, a comma-separated list of arm-study
+/// seeds and `e2` / `e3` (experiments 2 and 3), e.g. `33,e2`; unset, every scene.
+struct Filter(Option<Vec<String>>);
+
+impl Filter {
+    fn from_env() -> Filter {
+        Filter(std::env::var("MOTION_STUDY_SEEDS").ok().map(|v| {
+            v.split(',')
+                .map(|t| t.trim().to_string())
+                .filter(|t| !t.is_empty())
+                .collect()
+        }))
+    }
+
+    fn keeps(&self, token: &str) -> bool {
+        self.0.as_ref().is_none_or(|v| v.iter().any(|t| t == token))
+    }
+}
+
 /// The scenes: the arm study's seeds `0..scenes` (given-up seeds skipped), then
-/// experiments 2 and 3.
-fn scenes(count: u64) -> Vec<(String, Scenario)> {
+/// experiments 2 and 3, those the [`Filter`] keeps.
+fn scenes(count: u64, filter: &Filter) -> Vec<(String, Scenario)> {
     let mut out: Vec<(String, Scenario)> = (0..count)
+        .filter(|seed| filter.keeps(&seed.to_string()))
         .filter_map(|seed| {
             let (text, _) = scene(seed, LINK_RADIUS_CM)?;
             let s = parse(&text).expect("drawn scene parses");
             Some((format!("seed {seed} ({})", KINDS[(seed % 3) as usize]), s))
         })
         .collect();
-    out.push(("experiment 2".to_string(), paper("general-obstacle.toml")));
-    out.push(("experiment 3".to_string(), paper("local-minimum.toml")));
+    if filter.keeps("e2") {
+        out.push(("experiment 2".to_string(), paper("general-obstacle.toml")));
+    }
+    if filter.keeps("e3") {
+        out.push(("experiment 3".to_string(), paper("local-minimum.toml")));
+    }
     out
 }
 
@@ -192,7 +217,7 @@ fn main() {
         .and_then(|t| t.parse().ok())
         .unwrap_or(2)
         .max(1);
-    let all = scenes(count);
+    let all = scenes(count, &Filter::from_env());
     let started = Instant::now();
     // Work shared through one counter (the next scene to take); results put back in scene
     // order, so the thread count changes only the wall times.
@@ -226,6 +251,10 @@ fn main() {
         slots
     });
     let results: Vec<SceneResult> = slots.into_iter().flatten().collect();
+    let experiments = results
+        .iter()
+        .filter(|r| r.name.starts_with("experiment"))
+        .count();
 
     if let Some(path) = std::env::var_os("MOTION_STUDY_JOINTS") {
         let mut text = String::new();
@@ -240,9 +269,10 @@ fn main() {
     }
 
     println!(
-        "motion study: {} scenes ({} arm-study seeds of {count} drawn, experiments 2 and 3), {threads} threads, {:.0} s",
+        "motion study: {} scenes ({} arm-study seeds of {count} drawn, {} of experiments 2 and 3), {threads} threads, {:.0} s",
         results.len(),
-        results.len() - 2,
+        results.len() - experiments,
+        experiments,
         started.elapsed().as_secs_f64()
     );
     for r in &results {
