@@ -552,11 +552,19 @@ pub fn optimal_path(
 /// `verify::MAX_REFINE_DEPTH` times) can certify it.
 pub const OPTIMAL_CLEARANCE_MARGIN: f64 = 2e-4;
 
+/// How far below [`OPTIMAL_CLEARANCE_MARGIN`] (m) the optimiser's feasibility restoration
+/// pushes a seed out (`quintic::OptimalOptions::restore_depth`): the arm study's whole-arm
+/// paths that no seed cleared missed the margin by 0.12-0.96 mm; a path deeper inside an
+/// obstacle (the tool-only paths before whole-arm planning, 20-31 mm there) is left to the
+/// planner, as before.
+pub const OPTIMAL_RESTORE_DEPTH: f64 = 2e-3;
+
 /// The options `optimal_path` runs [`quintic::optimal`] with.
 #[must_use]
 pub fn optimal_options() -> quintic::OptimalOptions {
     quintic::OptimalOptions {
         clearance_margin: OPTIMAL_CLEARANCE_MARGIN,
+        restore_depth: OPTIMAL_RESTORE_DEPTH,
         ..quintic::OptimalOptions::default()
     }
 }

@@ -110,7 +110,8 @@ mod subproblem;
 
 pub use free_knots::{
     ConfigConstraint, GRADIENT_STEP, LinearCoupling, MAX_BEND_ROUNDS, MAX_CERTIFY_RETRIES,
-    MAX_CLEARANCE_SAMPLES, MAX_FREE_KNOTS, MAX_MINIMA_PER_PIECE, OptimalOptions, optimal,
+    MAX_CLEARANCE_SAMPLES, MAX_FREE_KNOTS, MAX_MINIMA_PER_PIECE, MAX_RESTORE_ROUNDS,
+    OptimalOptions, optimal,
 };
 
 use std::time::{Duration, Instant};
@@ -286,6 +287,10 @@ pub enum SeedKind {
     /// The straight joint line from the first to the last waypoint, bent clear of the
     /// constraint (free-knot optimisation only, where the waypoints' motion is not clear).
     BentLine,
+    /// A motion through the waypoints (the fixed-knot optimum or rest-to-rest) whose knots
+    /// were pushed clear of the constraint by the feasibility restoration (free-knot
+    /// optimisation only, where neither the waypoints' motion nor the bent line clears).
+    Restored,
 }
 
 /// Why the optimisation stopped.

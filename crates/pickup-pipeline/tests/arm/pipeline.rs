@@ -73,7 +73,12 @@ fn a_tall_pole_between_base_and_path_is_avoided_by_the_whole_arm() {
     );
     assert!(o.verified(), "{:?}", o.verification.violations(s.units));
     assert!(recheck(&o) > 0.0);
-    assert!(o.path_deviation <= s.planner.path_tolerance_or_default());
+    // `optimal` (the default) keeps within the path tolerance only where the file sets one
+    // (scenarios/README.md); since the feasibility restoration it applies here (before, no
+    // seed cleared and `smooth` timed the path), and its reported path is its own knots.
+    if o.timing.fallback.is_some() || s.planner.path_tolerance.is_some() {
+        assert!(o.path_deviation <= s.planner.path_tolerance_or_default());
+    }
 }
 
 #[test]

@@ -257,3 +257,36 @@ fn a_custom_chain_with_the_tool_held_falls_back_to_smooth_and_says_why() {
     // Smooth passes through the planner's path points: as many knots as path points.
     assert_eq!(o.joints.len(), o.path.len());
 }
+
+/// The arm study's seed 36 (`benches/examples/arm_scenes`, elbow-up): the whole-arm path's
+/// motions pass the pole within the optimiser's 0.2 mm margin (sampled clearance +0.08 mm),
+/// so no seed cleared and `optimal` fell back to `smooth` before the feasibility
+/// restoration; now the restored seed is optimised, verified and faster than `smooth`.
+#[test]
+fn a_seed_within_the_margin_is_restored_and_optimal_applies() {
+    let text = "[units]\nlength = \"cm\"\n[robot]\npreset = \"paper-5dof\"\nlink_radius = 1\n\
+        [task]\nstart = [25.2839, 18.2067, 10.0052]\ngoal = [39.1658, -17.5569, 0.6358]\n\
+        branch = \"elbow-up\"\n\
+        [[obstacles]]\nshape = \"cylinder\"\ncenter = [19.1644, 1.9327, 16.7818]\n\
+        radius = 2.1452\nheight = 33.5635\n\
+        [planner]\nmethod = \"improved-apf\"\nmode = \"spatial\"\nstep = 2\n\
+        [timing]\nmethod = \"exact\"\nmotion = \"optimal\"\n[output]\nsample_rate = 100\n";
+    let mut s = pickup_pipeline::scenario::parse(text, "<seed 36>", "seed-36").unwrap();
+    let o = plan(&s).expect("plans");
+    assert!(o.timing.fallback.is_none(), "{:?}", o.timing.fallback);
+    assert!(o.verified());
+    assert_eq!(
+        o.timing.spline.map(|r| r.seed),
+        Some(quintic::SeedKind::Restored)
+    );
+    assert_orientation_held(&o);
+    s.timing.motion = Motion::Smooth;
+    let smooth = plan(&s).expect("plans");
+    assert!(smooth.verified());
+    let (a, b) = (
+        o.trajectory.total_duration(),
+        smooth.trajectory.total_duration(),
+    );
+    assert!(a < b, "optimal {a} s vs smooth {b} s");
+    eprintln!("seed 36: optimal (restored) {a:.4} s, smooth {b:.4} s");
+}

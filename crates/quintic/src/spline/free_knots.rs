@@ -38,7 +38,16 @@
 //!    pieces, at most [`MAX_BEND_ROUNDS`] rounds;
 //! 4. a **coarse subset**: the best of 1-2 resampled at [`OptimalOptions::initial_knots`]
 //!    interior knots (states of the motion at equal time fractions; the Hermite pieces
-//!    between them follow it closely, not exactly).
+//!    between them follow it closely, not exactly);
+//! 5. where neither 1. nor 3. clears: the **restoration** (module `restore`): 2. and 1.
+//!    with their interior knots pushed out along the clearance gradient, at most
+//!    [`MAX_RESTORE_ROUNDS`] rounds, for a seed at most [`OptimalOptions::restore_depth`]
+//!    below the margin.
+//!
+//! On a **dense** path (more interior waypoints than [`OptimalOptions::max_knots`]) whose
+//! rest-to-rest motion clears, seeds 1-2 go through a Douglas-Peucker-like subset of the
+//! waypoints whose straight joint chords clear the margin (module `restore`), and the
+//! fixed-knot optimum through all the waypoints is tried at the end as in 2.
 //!
 //! The programme runs from the faster coarse seed (3-4) with `initial_knots` interior knots
 //! (on experiment 3 and the arm study's scenes where both cleared, the faster start also
@@ -62,6 +71,9 @@ use super::{
 };
 use crate::{Limits, QuinticError};
 use std::time::{Duration, Instant};
+
+mod restore;
+pub use restore::MAX_RESTORE_ROUNDS;
 
 /// Relative step of the default central-difference gradient of [`ConfigConstraint`]
 /// (times `max(1, |q_j|)`).
@@ -174,6 +186,10 @@ pub struct OptimalOptions {
     /// Optional wall-clock budget of the whole optimisation (the result then depends on the
     /// machine's speed); default `None` (deterministic).
     pub max_wall_time: Option<Duration>,
+    /// How far below the margin (units of the clearance, >= 0, may be infinite) a seed's
+    /// sampled clearance may lie for the feasibility restoration to push it out (module
+    /// `restore`); 0 restores only seeds at the margin already; default infinite.
+    pub restore_depth: f64,
 }
 
 impl Default for OptimalOptions {
@@ -193,6 +209,7 @@ impl Default for OptimalOptions {
             stall_iterations: 6,
             max_total_iterations: 600,
             max_wall_time: None,
+            restore_depth: f64::INFINITY,
         }
     }
 }
@@ -305,6 +322,12 @@ impl OptimalOptions {
                 self.stall_tolerance,
                 (0.0..1.0).contains(&self.stall_tolerance),
                 "in [0, 1)",
+            ),
+            (
+                "restore_depth",
+                self.restore_depth,
+                self.restore_depth >= 0.0,
+                ">= 0 (may be infinite)",
             ),
         ] {
             if !ok {
@@ -607,6 +630,12 @@ impl Run<'_, '_> {
     /// waypoints), its knot velocities and accelerations projected onto the couplings
     /// (positions keep them already), on the pieces of `rest`, accepted like a step.
     fn fixed_knot_seed(&mut self, distinct: &[Vec<f64>], rest: &Iterate) -> Option<Iterate> {
+        let seed = self.fixed_knot_candidate(distinct, rest)?;
+        self.accept(&seed)
+    }
+
+    /// [`Run::fixed_knot_seed`] before its acceptance (couplings checked).
+    fn fixed_knot_candidate(&self, distinct: &[Vec<f64>], rest: &Iterate) -> Option<Iterate> {
         if distinct.len() <= 2 {
             return None;
         }
@@ -623,10 +652,7 @@ impl Run<'_, '_> {
         seed.a = fixed.accelerations().iter().flatten().copied().collect();
         seed.v.chunks_mut(rest.dof).for_each(|x| null.project(x));
         seed.a.chunks_mut(rest.dof).for_each(|x| null.project(x));
-        if !self.keeps_couplings(&seed) {
-            return None;
-        }
-        self.accept(&seed)
+        self.keeps_couplings(&seed).then_some(seed)
     }
 
     /// The couplings' residual of every knot of `it` within the tolerance (positions with
@@ -866,8 +892,8 @@ impl Run<'_, '_> {
 /// has another number of joints; [`QuinticError::CouplingViolated`] when a waypoint breaks a
 /// coupling by more than [`OptimalOptions::coupling_tolerance`];
 /// [`QuinticError::SeedInfeasible`] when neither the rest-to-rest motion through the
-/// waypoints nor the bent straight line clears the margin and passes `certify` (the
-/// clearance and time reported are the former's).
+/// waypoints nor the bent straight line nor a restored seed (module `restore`) clears the
+/// margin and passes `certify` (the clearance and time reported are the first's).
 pub fn optimal(
     waypoints: &[Vec<f64>],
     limits: &[Limits],
@@ -928,23 +954,43 @@ pub fn optimal(
         },
     };
     let (clearance, time) = sampled_clearance(&rest, constraint, options.check_samples)?;
-    let rest_ok = (clearance >= run.margin)
-        .then(|| run.accept(&rest))
-        .flatten();
+    // Knot reduction of a dense, clear path (module `restore`): the seeds go through the
+    // kept waypoints (`points`); the whole path (`full`) stays for the comparison with
+    // `smooth` at the end.
+    let reduction = (clearance >= run.margin)
+        .then(|| run.reduced(&distinct))
+        .flatten()
+        .and_then(|kept| {
+            let (r, _) = rest_seed(&kept, limits).ok()?;
+            run.accept(&r).map(|r| (kept, r))
+        });
+    let (points, rest, rest_ok, full) = match reduction {
+        Some((kept, r)) => (kept, r.clone(), Some(r), Some(rest)),
+        None => {
+            let ok = (clearance >= run.margin)
+                .then(|| run.accept(&rest))
+                .flatten();
+            (distinct.clone(), rest, ok, None)
+        }
+    };
     let mut best = match &rest_ok {
         Some(r) => r.clone(),
-        // Through the waypoints the motion is not clear: the straight line bent is the
-        // only seed left.
+        // Through the waypoints the motion is not clear: the straight line bent, else the
+        // motions through the waypoints pushed clear (module `restore`).
         None => {
-            let Some(line) = run
+            if let Some(line) = run
                 .bent_line(&rest, options.initial_knots)
                 .filter(|l| run.keeps_couplings(l))
                 .and_then(|l| run.accept(&l))
-            else {
+            {
+                run.report.seed = SeedKind::BentLine;
+                line
+            } else if let Some(restored) = run.restored(&points, &rest) {
+                run.report.seed = SeedKind::Restored;
+                restored
+            } else {
                 return Err(QuinticError::SeedInfeasible { clearance, time });
-            };
-            run.report.seed = SeedKind::BentLine;
-            line
+            }
         }
     };
     // The straight line bent, a coarse seed (where the motion through the waypoints is
@@ -964,7 +1010,7 @@ pub fn optimal(
         && let Some(rest) = &rest_ok
     {
         fixed_tried = true;
-        if let Some(seed) = run.fixed_knot_seed(&distinct, rest)
+        if let Some(seed) = run.fixed_knot_seed(&points, rest)
             && seed.total() < best.total()
         {
             best = seed;
@@ -972,7 +1018,9 @@ pub fn optimal(
         }
     }
     run.report.seed_total = best.total();
-    if best.h.len() == 1 {
+    // A single piece of the path itself (a reduced path's goes on: its coarse seeds have
+    // interior knots, and `smooth` through the whole path is compared at the end).
+    if best.h.len() == 1 && full.is_none() {
         run.report.stop = StopReason::SinglePiece;
         return spline_of(&best, limits, run.report);
     }
@@ -1028,8 +1076,16 @@ pub fn optimal(
     // waypoints (so neither `smooth`) can be faster than the result.
     if !fixed_tried
         && let Some(rest) = &rest_ok
+        && best.total() > through_waypoints_bound(&points, limits)
+        && let Some(seed) = run.fixed_knot_seed(&points, rest)
+        && seed.total() < best.total()
+    {
+        best = seed;
+    }
+    // After a knot reduction, the same through the whole path.
+    if let Some(full_rest) = &full
         && best.total() > through_waypoints_bound(&distinct, limits)
-        && let Some(seed) = run.fixed_knot_seed(&distinct, rest)
+        && let Some(seed) = run.fixed_knot_seed(&distinct, full_rest)
         && seed.total() < best.total()
     {
         best = seed;
