@@ -639,7 +639,7 @@ impl Run<'_, '_> {
     }
 
     /// [`Run::fixed_knot_seed`] before its acceptance (couplings checked).
-    fn fixed_knot_candidate(&self, distinct: &[Vec<f64>], rest: &Iterate) -> Option<Iterate> {
+    fn fixed_knot_candidate(&mut self, distinct: &[Vec<f64>], rest: &Iterate) -> Option<Iterate> {
         if distinct.len() <= 2 {
             return None;
         }
