@@ -683,6 +683,47 @@ impl Run<'_, '_> {
         })
     }
 
+    /// One round of knot moves toward `target` clearance (the bent line and the
+    /// feasibility restoration): each interior knot of `it` moves for the worse of its two
+    /// pieces (`worst`: per piece its least sampled clearance and that sample's time), along
+    /// the constraint's gradient at that sample projected onto the couplings (`null`), by
+    /// `BEND_OVERSHOOT` times the deficit over the gradient's squared norm. `grad` is
+    /// scratch of one entry per joint. `None` when a position cannot be evaluated.
+    fn clearance_moves(
+        &self,
+        it: &Iterate,
+        worst: &[(f64, f64)],
+        null: &NullSpace,
+        target: f64,
+        grad: &mut [f64],
+    ) -> Option<Vec<f64>> {
+        let dof = it.dof;
+        let mut moves = vec![0.0; it.p.len()];
+        for k in 1..it.h.len() {
+            let (i, (c, t)) = [(k - 1, worst[k - 1]), (k, worst[k])]
+                .into_iter()
+                .min_by(|a, b| a.1.0.total_cmp(&b.1.0))?;
+            if c >= target || !c.is_finite() {
+                continue;
+            }
+            let q: Vec<f64> = (0..dof)
+                .map(|j| it.quintic(i, j).map(|p| p.position(t)))
+                .collect::<Result<_, _>>()
+                .ok()?;
+            self.constraint.gradient(&q, grad);
+            null.project(grad);
+            let n2: f64 = grad.iter().map(|g| g * g).sum();
+            if !(n2 > TINY_NORM2 && n2.is_finite()) {
+                continue;
+            }
+            let step = BEND_OVERSHOOT * (target - c) / n2;
+            for j in 0..dof {
+                moves[k * dof + j] += step * grad[j];
+            }
+        }
+        Some(moves)
+    }
+
     /// The straight joint line from the first to the last knot of `rest` with `knots`
     /// interior knots, bent clear of the constraint (see the module docs).
     fn bent_line(&self, rest: &Iterate, knots: usize) -> Option<Iterate> {
@@ -702,31 +743,7 @@ impl Run<'_, '_> {
             if worst.iter().all(|&(c, _)| c >= target) {
                 return Some(it);
             }
-            // Each interior knot moves for the worse of its two pieces, along the gradient
-            // at that piece's worst sample.
-            let mut moves = vec![0.0; it.p.len()];
-            for k in 1..it.h.len() {
-                let (i, (c, t)) = [(k - 1, worst[k - 1]), (k, worst[k])]
-                    .into_iter()
-                    .min_by(|a, b| a.1.0.total_cmp(&b.1.0))?;
-                if c >= target || !c.is_finite() {
-                    continue;
-                }
-                let q: Vec<f64> = (0..dof)
-                    .map(|j| it.quintic(i, j).map(|p| p.position(t)))
-                    .collect::<Result<_, _>>()
-                    .ok()?;
-                self.constraint.gradient(&q, &mut grad);
-                null.project(&mut grad);
-                let n2: f64 = grad.iter().map(|g| g * g).sum();
-                if !(n2 > TINY_NORM2 && n2.is_finite()) {
-                    continue;
-                }
-                let step = BEND_OVERSHOOT * (target - c) / n2;
-                for j in 0..dof {
-                    moves[k * dof + j] += step * grad[j];
-                }
-            }
+            let moves = self.clearance_moves(&it, &worst, &null, target, &mut grad)?;
             it.p.iter_mut().zip(&moves).for_each(|(p, d)| *p += d);
             it.refresh_displacements();
             it = it.certified(self.limits)?;

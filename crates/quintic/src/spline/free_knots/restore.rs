@@ -39,8 +39,7 @@
 //! deep inside an obstacle is a planning problem, not a seed to restore.
 
 use super::{
-    BEND_OVERSHOOT, ConfigConstraint, Iterate, NullSpace, Run, TINY_NORM2, piece_clearances,
-    sampled_clearance,
+    ConfigConstraint, Iterate, NullSpace, Run, TINY_NORM2, piece_clearances, sampled_clearance,
 };
 use crate::Limits;
 
@@ -202,29 +201,7 @@ impl Run<'_, '_> {
             if worst.iter().all(|&(c, _)| c >= target) {
                 return Some(it);
             }
-            let mut moves = vec![0.0; it.p.len()];
-            for k in 1..it.h.len() {
-                let (i, (c, t)) = [(k - 1, worst[k - 1]), (k, worst[k])]
-                    .into_iter()
-                    .min_by(|a, b| a.1.0.total_cmp(&b.1.0))?;
-                if c >= target || !c.is_finite() {
-                    continue;
-                }
-                let q: Vec<f64> = (0..dof)
-                    .map(|j| it.quintic(i, j).map(|p| p.position(t)))
-                    .collect::<Result<_, _>>()
-                    .ok()?;
-                self.constraint.gradient(&q, &mut grad);
-                null.project(&mut grad);
-                let n2: f64 = grad.iter().map(|g| g * g).sum();
-                if !(n2 > TINY_NORM2 && n2.is_finite()) {
-                    continue;
-                }
-                let step = BEND_OVERSHOOT * (target - c) / n2;
-                for j in 0..dof {
-                    moves[k * dof + j] += step * grad[j];
-                }
-            }
+            let moves = self.clearance_moves(&it, &worst, &null, target, &mut grad)?;
             if moves.iter().all(|&d| d == 0.0) {
                 // No interior knot can move (the deficit is at a fixed end, or flat).
                 return None;
