@@ -6,35 +6,9 @@ use quintic::{
     rest_to_rest, smooth,
 };
 
-/// A disc of `radius` (rad) around `center` in the plane of joints 0 and 1; clearance is the
-/// distance to the disc (1-Lipschitz in q).
-struct Disc {
-    dof: usize,
-    center: [f64; 2],
-    radius: f64,
-}
+mod disc;
+use disc::{DISC, Disc, MARGIN, certified_clear};
 
-impl ConfigConstraint for Disc {
-    fn dof(&self) -> usize {
-        self.dof
-    }
-
-    fn clearance(&self, q: &[f64]) -> f64 {
-        (q[0] - self.center[0]).hypot(q[1] - self.center[1]) - self.radius
-    }
-}
-
-const DISC: Disc = Disc {
-    dof: 2,
-    center: [0.5, 0.0],
-    radius: 0.2,
-};
-
-/// Samples per piece of the rigorous clearance certificate.
-const CERTIFY_SAMPLES: usize = 2000;
-/// Clearance margin asked of the optimiser (rad): more than the certificate's Lipschitz
-/// bound between samples (`0.5 vmax sqrt 2 h / CERTIFY_SAMPLES`, below 1e-3 rad here).
-const MARGIN: f64 = 2e-3;
 /// Coupling residual allowed along the motion (rad).
 const COUPLING_TOL: f64 = 1e-9;
 
@@ -49,24 +23,6 @@ fn waypoints() -> Vec<Vec<f64>> {
         vec![0.7, 0.35],
         vec![1.0, 0.0],
     ]
-}
-
-/// Rigorous clearance certificate of a spline against the disc: between samples `dt` apart
-/// the configuration moves at most `|q'|max dt` (Euclidean, joints 0 and 1), and the
-/// clearance is 1-Lipschitz, so every sample must clear by half of that.
-fn certified_clear(s: &Spline, disc: &Disc, vmax: f64) -> bool {
-    s.trajectory().segments().iter().all(|seg| {
-        let dt = seg.duration() / CERTIFY_SAMPLES as f64;
-        let bound = 0.5 * vmax * std::f64::consts::SQRT_2 * dt;
-        (0..=CERTIFY_SAMPLES).all(|k| {
-            let q: Vec<f64> = seg
-                .joints()
-                .iter()
-                .map(|p| p.position(dt * k as f64))
-                .collect();
-            disc.clearance(&q) >= bound
-        })
-    })
 }
 
 fn r2r_total(points: &[Vec<f64>], limits: &[Limits]) -> f64 {

@@ -2,60 +2,16 @@
 //! margin (the feasibility restoration), against a disc obstacle in joint space certified
 //! here rigorously by dense samples and the clearance's Lipschitz bound.
 
-use quintic::{
-    ConfigConstraint, Limits, OptimalOptions, QuinticError, SeedKind, Spline, SplineOptions, smooth,
-};
+use quintic::{Limits, OptimalOptions, QuinticError, SeedKind, Spline, SplineOptions, smooth};
 
-/// A disc of `radius` (rad) around `center` in the plane of joints 0 and 1; clearance is the
-/// distance to the disc (1-Lipschitz in q).
-struct Disc {
-    center: [f64; 2],
-    radius: f64,
-}
+mod disc;
+use disc::{DISC, MARGIN, certified_clear};
 
-impl ConfigConstraint for Disc {
-    fn dof(&self) -> usize {
-        2
-    }
-
-    fn clearance(&self, q: &[f64]) -> f64 {
-        (q[0] - self.center[0]).hypot(q[1] - self.center[1]) - self.radius
-    }
-}
-
-const DISC: Disc = Disc {
-    center: [0.5, 0.0],
-    radius: 0.2,
-};
-
-/// Samples per piece of the rigorous clearance certificate.
-const CERTIFY_SAMPLES: usize = 2000;
-/// Clearance margin asked of the optimiser (rad): more than the certificate's Lipschitz
-/// bound between samples (`0.5 vmax sqrt 2 h / CERTIFY_SAMPLES`, below 1e-3 rad here).
-const MARGIN: f64 = 2e-3;
 /// Velocity limit of both joints (rad/s).
 const VMAX: f64 = 2.0;
 
 fn limits() -> Vec<Limits> {
     (0..2).map(|_| Limits::new(VMAX, 1.0).unwrap()).collect()
-}
-
-/// Rigorous clearance certificate of a spline against the disc: between samples `dt` apart
-/// the configuration moves at most `vmax sqrt 2 dt`, and the clearance is 1-Lipschitz, so
-/// every sample must clear by half of that.
-fn certified_clear(s: &Spline) -> bool {
-    s.trajectory().segments().iter().all(|seg| {
-        let dt = seg.duration() / CERTIFY_SAMPLES as f64;
-        let bound = 0.5 * VMAX * std::f64::consts::SQRT_2 * dt;
-        (0..=CERTIFY_SAMPLES).all(|k| {
-            let q: Vec<f64> = seg
-                .joints()
-                .iter()
-                .map(|p| p.position(dt * k as f64))
-                .collect();
-            DISC.clearance(&q) >= bound
-        })
-    })
 }
 
 fn options() -> OptimalOptions {
@@ -96,9 +52,9 @@ fn a_dense_path_is_reduced_and_optimal_stays_no_slower_than_smooth() {
     let points = densified(&[[0.0, 0.0], [0.3, 0.35], [0.7, 0.35], [1.0, 0.0]], 40);
     assert!(points.len() > OptimalOptions::default().max_knots + 2);
     let lim = limits();
-    let mut certify = |s: &Spline| certified_clear(s);
+    let mut certify = |s: &Spline| certified_clear(s, &DISC, VMAX);
     let s = quintic::optimal(&points, &lim, &DISC, &[], &options(), &mut certify).unwrap();
-    assert!(certified_clear(&s));
+    assert!(certified_clear(&s, &DISC, VMAX));
     assert!(s.report().limit_ratio <= 1.0);
     // Without the reduction every seed has a knot per waypoint, and the programme (knot
     // insertion stops at `max_knots`) keeps them all.
@@ -140,9 +96,9 @@ fn a_path_reduced_to_its_ends_is_still_optimised_and_no_slower_than_smooth() {
         })
         .collect();
     let lim = limits();
-    let mut certify = |s: &Spline| certified_clear(s);
+    let mut certify = |s: &Spline| certified_clear(s, &DISC, VMAX);
     let s = quintic::optimal(&points, &lim, &DISC, &[], &options(), &mut certify).unwrap();
-    assert!(certified_clear(&s));
+    assert!(certified_clear(&s, &DISC, VMAX));
     assert_ne!(s.report().stop, quintic::StopReason::SinglePiece);
     assert!(s.waypoints().len() > 2, "{} knots", s.waypoints().len());
     let fixed = smooth(&points, &lim, &SplineOptions::default()).unwrap();
@@ -178,7 +134,7 @@ fn a_seed_inside_the_margin_is_restored_and_certified() {
         vec![1.0, 0.0],
     ];
     let lim = limits();
-    let mut certify = |s: &Spline| certified_clear(s);
+    let mut certify = |s: &Spline| certified_clear(s, &DISC, VMAX);
     let without = OptimalOptions {
         restore_depth: 0.0,
         ..options()
@@ -191,7 +147,7 @@ fn a_seed_inside_the_margin_is_restored_and_certified() {
     );
     let s = quintic::optimal(&points, &lim, &DISC, &[], &options(), &mut certify).unwrap();
     assert_eq!(s.report().seed, SeedKind::Restored);
-    assert!(certified_clear(&s));
+    assert!(certified_clear(&s, &DISC, VMAX));
     assert!(s.report().limit_ratio <= 1.0);
     // Never faster than physics: joint 0 moves 1 rad at 1 rad/s², bang-bang 2 s.
     assert!(s.total_duration() >= 2.0, "{}", s.total_duration());
