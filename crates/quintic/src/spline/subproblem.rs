@@ -260,6 +260,8 @@ pub(crate) fn solve_counted(
     let grid: Vec<f64> = (1..=options.collocation_points)
         .map(|g| g as f64 / (options.collocation_points + 1) as f64)
         .collect();
+    // Fixed knots keep only the rows on the side each value faces (see `add_collocation_rows`).
+    let facing_only = free.is_none();
     let mut constraints = Vec::with_capacity(layout.m * layout.dof * 3);
     for i in 0..layout.m {
         for (j, l) in limits.iter().enumerate() {
@@ -288,7 +290,6 @@ pub(crate) fn solve_counted(
                     &[]
                 };
                 for &s in grid.iter().chain(&critical[..count]).chain(ends) {
-                    let facing_only = free.is_none();
                     add_collocation_rows(
                         &mut rows,
                         constraints.len(),
