@@ -11,7 +11,14 @@
 //!   `c(q(s)) + ∇c · Δq(s) >= margin`;
 //! - the [`LinearCoupling`]s, kept exactly: they hold along the whole motion iff they hold
 //!   for the knot positions, velocities and accelerations (every piece is linear in them and
-//!   all joints share the duration), so `Σ c_j Δx_kj = 0` for each.
+//!   all joints share the duration), so `Σ c_j Δx_kj = 0` for each. They are solved for one
+//!   joint each (Gauss-Jordan elimination, largest coefficient as pivot): the QP keeps only
+//!   the other joints' knot variables and no equality rows; an eliminated knot velocity or
+//!   acceleration keeps its limit as a row (on experiment 2, the tool's two couplings take
+//!   a five-knot QP from 81 columns and 264 rows to 51 and about 170; callgrind of `pickup
+//!   plan` 8.48 G to 5.57 G instructions; totals over the motion study's 124 `optimal`
+//!   plans 0.14 % lower, docs/BENCHMARKS.md "optimal, session 5"). Where the couplings
+//!   cannot be solved so (a scale not positive), they stay equality rows.
 //!
 //! Time scaling does not change the path, so it keeps the clearance. A step is accepted
 //! only when the scaled candidate meets the limits by the exact extrema, its clearance is

@@ -29,7 +29,7 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 use super::basis::{Order, PIECE_VARIABLES, Piece, abs_max};
-use super::{Iterate, SolveCounts, SplineOptions};
+use super::{Iterate, LinearCoupling, SolveCounts, SplineOptions};
 use crate::{Limits, MIN_DURATION};
 
 /// Weight of the proximal term (relative to the linear objective of one piece).
@@ -197,6 +197,9 @@ pub(crate) fn solve_counted(
     let mut scale = vec![0.0; n];
     let mut lower = vec![0.0; n];
     let mut upper = vec![0.0; n];
+    // The limits alone (no trust region) of the knot velocities and accelerations, in the
+    // same units: the bounds of a variable the couplings eliminate.
+    let mut limit_bounds = vec![(f64::NEG_INFINITY, f64::INFINITY); n];
     let rate = layout.rate_durations();
     for (i, &h) in it.h.iter().enumerate() {
         scale[i] = if rate { -h } else { h };
@@ -208,13 +211,21 @@ pub(crate) fn solve_counted(
             let (v, a) = (it.velocity(k, j), it.acceleration(k, j));
             if let Some(c) = layout.velocity(k, j) {
                 scale[c] = l.velocity;
-                lower[c] = (-rho).max((-l.velocity - v) / l.velocity).min(0.0);
-                upper[c] = rho.min((l.velocity - v) / l.velocity).max(0.0);
+                limit_bounds[c] = (
+                    ((-l.velocity - v) / l.velocity).min(0.0),
+                    ((l.velocity - v) / l.velocity).max(0.0),
+                );
+                lower[c] = (-rho).max(limit_bounds[c].0);
+                upper[c] = rho.min(limit_bounds[c].1);
             }
             if let Some(c) = layout.acceleration(k, j) {
                 scale[c] = l.acceleration;
-                lower[c] = (-rho).max((-l.acceleration - a) / l.acceleration).min(0.0);
-                upper[c] = rho.min((l.acceleration - a) / l.acceleration).max(0.0);
+                limit_bounds[c] = (
+                    ((-l.acceleration - a) / l.acceleration).min(0.0),
+                    ((l.acceleration - a) / l.acceleration).max(0.0),
+                );
+                lower[c] = (-rho).max(limit_bounds[c].0);
+                upper[c] = rho.min(limit_bounds[c].1);
             }
         }
     }
@@ -231,8 +242,13 @@ pub(crate) fn solve_counted(
         }
     }
 
+    // Free knots: the couplings solved for some joints (their variables are combinations
+    // of the others' in the QP); where that is not possible, equality rows.
+    let elimination = free.and_then(|f| Elimination::new(&layout, f.couplings, &scale));
     let mut rows = Rows::default();
-    if let Some(f) = free {
+    if let Some(f) = free
+        && elimination.is_none()
+    {
         // Couplings hold along the whole motion iff they hold for the knot positions,
         // velocities and accelerations (every piece is linear in them, one duration for
         // all joints): keep Σ c_j Δx_kj = 0 for each.
@@ -253,9 +269,37 @@ pub(crate) fn solve_counted(
         }
         rows.equalities = rows.b.len();
     }
-    for c in 0..n {
-        rows.push(&[(c, 1.0)], upper[c]);
-        rows.push(&[(c, -1.0)], -lower[c]);
+    match elimination {
+        None => {
+            for c in 0..n {
+                rows.push(&[(c, 1.0)], upper[c]);
+                rows.push(&[(c, -1.0)], -lower[c]);
+            }
+        }
+        Some(e) => {
+            // The box of the kept variables is the trust region; an eliminated variable
+            // keeps only its limit (knot velocity or acceleration), where it can be reached.
+            for c in 0..n {
+                match e.column[c] {
+                    Some(col) => {
+                        rows.push_reduced(&[(col, 1.0)], upper[c]);
+                        rows.push_reduced(&[(col, -1.0)], -lower[c]);
+                    }
+                    None => {
+                        let reach: f64 = e.terms[c].iter().map(|t| rho * t.1.abs()).sum();
+                        let (below, above) = limit_bounds[c];
+                        for (sign, bound) in [(1.0, above), (-1.0, -below)] {
+                            if bound < reach {
+                                let entries: Vec<(usize, f64)> =
+                                    e.terms[c].iter().map(|&(col, f)| (col, sign * f)).collect();
+                                rows.push_reduced(&entries, bound);
+                            }
+                        }
+                    }
+                }
+            }
+            rows.elimination = Some(e);
+        }
     }
     let grid: Vec<f64> = (1..=options.collocation_points)
         .map(|g| g as f64 / (options.collocation_points + 1) as f64)
@@ -309,12 +353,14 @@ pub(crate) fn solve_counted(
         add_clearance_rows(&mut rows, it, &layout, f, &scale, rho);
     }
 
-    let mut q = vec![0.0; n];
+    // The QP's columns: every variable, or the kept ones (the durations first in both).
+    let columns = rows.elimination.as_ref().map_or(n, |e| e.columns);
+    let mut q = vec![0.0; columns];
     for (i, &h) in it.h.iter().enumerate() {
         q[i] = h / total;
     }
     let mu = PROXIMAL_WEIGHT / layout.m as f64;
-    let mut diag = vec![mu; n];
+    let mut diag = vec![mu; columns];
     if rate {
         // Σ h / (1 + w) = Σ h (1 - w + w² - ...): the exact second-order objective.
         for (i, &h) in it.h.iter().enumerate() {
@@ -322,8 +368,16 @@ pub(crate) fn solve_counted(
             diag[i] += 2.0 * h / total;
         }
     }
-    let p = CscMatrix::new(n, n, (0..=n).collect(), (0..n).collect(), diag);
+    let p = CscMatrix::new(
+        columns,
+        columns,
+        (0..=columns).collect(),
+        (0..columns).collect(),
+        diag,
+    );
+    // `best` and `first` in the variables of `layout`; `columns_of_best` in the QP's.
     let mut best: Option<Vec<f64>> = None;
+    let mut columns_of_best: Vec<f64>;
     let mut first: Option<Vec<f64>> = None;
     let accuracy = if free.is_some() {
         Accuracy {
@@ -337,12 +391,17 @@ pub(crate) fn solve_counted(
         }
     };
     for round in 0..=options.max_cut_rounds {
-        match solve_qp(&p, &q, &rows, n, accuracy, options, deadline, counts) {
-            Some(y) => {
+        match solve_qp(&p, &q, &rows, columns, accuracy, options, deadline, counts) {
+            Some(x) => {
+                let y = match &rows.elimination {
+                    Some(e) => e.expand(&x),
+                    None => x.clone(),
+                };
                 if first.is_none() {
                     first = Some(y.clone());
                 }
                 best = Some(y);
+                columns_of_best = x;
             }
             // A corrected subproblem can be infeasible: keep the last solution.
             None if best.is_some() => break,
@@ -393,9 +452,14 @@ pub(crate) fn solve_counted(
                 break;
             }
         }
-        // Second-order correction of the clearance rows: keep `c(x + d) - c(x) - ∇c d`.
+        // Second-order correction of the clearance rows: keep `c(x + d) - c(x) - ∇c d`
+        // (their entries are in the QP's columns).
         for (r, &truth) in rows.clearance.iter().zip(&clearances) {
-            let model = r.clearance - r.entries.iter().map(|&(c, a)| a * y[c]).sum::<f64>();
+            let model = r.clearance
+                - r.entries
+                    .iter()
+                    .map(|&(c, a)| a * columns_of_best[c])
+                    .sum::<f64>();
             if truth.is_finite() {
                 rows.b[r.row] = r.base + (truth - model);
             }
@@ -522,6 +586,7 @@ fn add_clearance_rows(
                     }
                 }
             }
+            let entries = rows.reduced(&entries);
             let reach: f64 = entries.iter().map(|e| rho * e.1.abs()).sum();
             if c0 - reach > 0.0 {
                 continue;
@@ -537,8 +602,136 @@ fn add_clearance_rows(
                 base,
                 entries: entries.clone(),
             });
-            rows.push(&entries, base);
+            rows.push_reduced(&entries, base);
         }
+    }
+}
+
+/// The couplings solved for some joints: every variable of a [`Layout`] as a combination
+/// of the QP's columns. Each coupling `Σ c_j x_j = offset` (in reduced row echelon form, by
+/// Gauss-Jordan elimination with the largest coefficient as pivot, the last joint on a
+/// tie) gives one pivot joint whose position, velocity and acceleration steps at every
+/// interior knot follow from the other joints' of that knot. The couplings then hold
+/// exactly for every step, without their equality rows, and the QP loses those variables
+/// (on the tool's two couplings of the pipeline, 30 of 81 columns and 30 equality rows
+/// of experiment 2's five-knot QPs). The trust region is the box of the kept variables;
+/// an eliminated knot velocity or acceleration keeps its limit as a row where the box can
+/// reach it.
+#[derive(Debug)]
+struct Elimination {
+    /// Per variable of the layout, its QP column (none for an eliminated one).
+    column: Vec<Option<usize>>,
+    /// Per variable of the layout, the QP columns and factors it equals.
+    terms: Vec<Vec<(usize, f64)>>,
+    /// Number of QP columns.
+    columns: usize,
+}
+
+/// A coupling row whose largest remaining coefficient is below this (relative to its
+/// largest one) depends on the rows before it and is left out.
+const PIVOT_TOLERANCE: f64 = 1e-9;
+
+impl Elimination {
+    /// The elimination of `couplings` for `layout` (free positions) with the variable
+    /// scales `scale`; `None` when there is nothing to eliminate or a scale is not positive.
+    fn new(layout: &Layout, couplings: &[LinearCoupling], scale: &[f64]) -> Option<Elimination> {
+        let dof = layout.dof;
+        if !layout.free_positions || couplings.is_empty() {
+            return None;
+        }
+        // Gauss-Jordan on the coefficient rows: `pivot[j]` is the row solved for joint j.
+        let mut rows: Vec<Vec<f64>> = couplings.iter().map(|c| c.coefficients.clone()).collect();
+        let mut pivot: Vec<Option<usize>> = vec![None; dof];
+        for r in 0..rows.len() {
+            let size = couplings[r]
+                .coefficients
+                .iter()
+                .fold(0.0f64, |m, c| m.max(c.abs()));
+            let mut best: Option<(usize, f64)> = None;
+            for (j, &c) in rows[r].iter().enumerate() {
+                if pivot[j].is_none()
+                    && c.abs() > PIVOT_TOLERANCE * size
+                    && best.is_none_or(|(_, b)| c.abs() >= b)
+                {
+                    best = Some((j, c.abs()));
+                }
+            }
+            let Some((p, _)) = best else {
+                continue;
+            };
+            let d = rows[r][p];
+            rows[r].iter_mut().for_each(|x| *x /= d);
+            let solved = rows[r].clone();
+            for (o, row) in rows.iter_mut().enumerate() {
+                let f = row[p];
+                if o != r && f != 0.0 {
+                    row.iter_mut().zip(&solved).for_each(|(x, s)| *x -= f * s);
+                }
+            }
+            pivot[p] = Some(r);
+        }
+        if pivot.iter().all(Option::is_none) {
+            return None;
+        }
+        let n = layout.len();
+        let mut column = vec![None; n];
+        let mut columns = 0;
+        let mut eliminated = vec![false; n];
+        let kinds: [ColumnOf; 3] = [Layout::position, Layout::velocity, Layout::acceleration];
+        for k in 1..layout.m {
+            for kind in kinds {
+                for (j, solved) in pivot.iter().enumerate() {
+                    if let (Some(c), Some(_)) = (kind(layout, k, j), solved) {
+                        eliminated[c] = true;
+                    }
+                }
+            }
+        }
+        for (c, slot) in column.iter_mut().enumerate() {
+            if !eliminated[c] {
+                *slot = Some(columns);
+                columns += 1;
+            }
+        }
+        let mut terms: Vec<Vec<(usize, f64)>> = column
+            .iter()
+            .map(|col| col.map(|k| vec![(k, 1.0)]).unwrap_or_default())
+            .collect();
+        for k in 1..layout.m {
+            for kind in kinds {
+                for (p, solved) in pivot.iter().enumerate() {
+                    let (Some(r), Some(cp)) = (*solved, kind(layout, k, p)) else {
+                        continue;
+                    };
+                    if !(scale[cp] > 0.0 && scale[cp].is_finite()) {
+                        return None;
+                    }
+                    // x_p = offset - Σ_{j kept} R_rj x_j, so Δx_p = -Σ R_rj Δx_j; in the
+                    // scaled variables y = Δx / scale.
+                    for (j, &coefficient) in rows[r].iter().enumerate() {
+                        if j == p || pivot[j].is_some() || coefficient == 0.0 {
+                            continue;
+                        }
+                        let cj = kind(layout, k, j)?;
+                        let f = -coefficient * scale[cj] / scale[cp];
+                        terms[cp].push((column[cj]?, f));
+                    }
+                }
+            }
+        }
+        Some(Elimination {
+            column,
+            terms,
+            columns,
+        })
+    }
+
+    /// The step of every variable of the layout from the QP's solution `x`.
+    fn expand(&self, x: &[f64]) -> Vec<f64> {
+        self.terms
+            .iter()
+            .map(|t| t.iter().map(|&(c, f)| f * x[c]).sum())
+            .collect()
     }
 }
 
@@ -677,24 +870,23 @@ fn add_collocation_rows(
 ) {
     let sens = c.piece.sensitivity(c.order, s);
     let g = sens.value / c.limit;
-    let mut entries = [(0usize, 0.0f64); PIECE_VARIABLES];
+    let mut full = [(0usize, 0.0f64); PIECE_VARIABLES];
     let mut count = 0;
-    let mut reach = 0.0;
     for (col, &grad) in c.cols.iter().zip(&sens.grad) {
         if let Some(k) = *col {
-            let coef = grad * scale[k] / c.limit;
-            entries[count] = (k, coef);
+            full[count] = (k, grad * scale[k] / c.limit);
             count += 1;
-            reach += rho * coef.abs();
         }
     }
+    // In the QP's columns (the couplings' eliminated variables expanded).
+    let entries: std::borrow::Cow<'_, [(usize, f64)]> = match rows.elimination {
+        Some(_) => rows.reduced(&full[..count]).into(),
+        None => (&full[..count]).into(),
+    };
+    let reach: f64 = entries.iter().map(|e| rho * e.1.abs()).sum();
     for sign in [1.0, -1.0] {
         if sign * g + reach < 1.0 || (facing_only && sign * g < 0.0) {
             continue;
-        }
-        let mut signed = entries;
-        for e in &mut signed[..count] {
-            e.1 *= sign;
         }
         let base = (1.0 - sign * g).max(0.0);
         rows.info.push(RowInfo {
@@ -704,7 +896,7 @@ fn add_collocation_rows(
             sign,
             base,
         });
-        rows.push(&signed[..count], base);
+        rows.push_signed(&entries, sign, base);
     }
 }
 
@@ -717,6 +909,8 @@ struct Rows {
     info: Vec<RowInfo>,
     /// The clearance rows.
     clearance: Vec<ClearanceRow>,
+    /// The couplings solved for some joints, if they are: rows are then in its columns.
+    elimination: Option<Elimination>,
     row: Vec<usize>,
     col: Vec<usize>,
     val: Vec<f64>,
@@ -724,12 +918,48 @@ struct Rows {
 }
 
 impl Rows {
+    /// Pushes the row `entries · y <= rhs` (equality among the first `equalities`) over the
+    /// variables of the layout.
     fn push(&mut self, entries: &[(usize, f64)], rhs: f64) {
+        match self.elimination {
+            Some(_) => {
+                let reduced = self.reduced(entries);
+                self.push_reduced(&reduced, rhs);
+            }
+            None => self.push_reduced(entries, rhs),
+        }
+    }
+
+    /// `entries` over the layout's variables as entries over the QP's columns (each
+    /// column once).
+    fn reduced(&self, entries: &[(usize, f64)]) -> Vec<(usize, f64)> {
+        let Some(e) = &self.elimination else {
+            return entries.to_vec();
+        };
+        let mut out: Vec<(usize, f64)> = Vec::with_capacity(entries.len() + 4);
+        for &(c, a) in entries {
+            for &(col, f) in &e.terms[c] {
+                match out.iter_mut().find(|t| t.0 == col) {
+                    Some(t) => t.1 += a * f,
+                    None => out.push((col, a * f)),
+                }
+            }
+        }
+        out
+    }
+
+    /// Pushes a row over the QP's columns (no column twice).
+    fn push_reduced(&mut self, entries: &[(usize, f64)], rhs: f64) {
+        self.push_signed(entries, 1.0, rhs);
+    }
+
+    /// Pushes the row `sign (entries · y) <= rhs` over the QP's columns (no column twice).
+    fn push_signed(&mut self, entries: &[(usize, f64)], sign: f64, rhs: f64) {
         let r = self.b.len();
         for &(c, v) in entries {
             self.row.push(r);
             self.col.push(c);
-            self.val.push(v);
+            self.val.push(sign * v);
         }
         self.b.push(rhs);
     }
@@ -759,5 +989,90 @@ impl Rows {
 
     fn all_finite(&self) -> bool {
         self.val.iter().chain(&self.b).all(|v| v.is_finite())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The coupling residual `Σ c_j scale_j y_j` of every interior knot and kind.
+    fn residuals(layout: &Layout, couplings: &[LinearCoupling], scale: &[f64], y: &[f64]) -> f64 {
+        let kinds: [ColumnOf; 3] = [Layout::position, Layout::velocity, Layout::acceleration];
+        let mut worst = 0.0f64;
+        for k in 1..layout.m {
+            for kind in kinds {
+                for c in couplings {
+                    let r: f64 = (0..layout.dof)
+                        .map(|j| {
+                            let col = kind(layout, k, j).unwrap();
+                            c.coefficients[j] * scale[col] * y[col]
+                        })
+                        .sum();
+                    worst = worst.max(r.abs());
+                }
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn the_tool_couplings_eliminate_the_wrist_joints() {
+        let layout = Layout {
+            m: 3,
+            dof: 5,
+            free_positions: true,
+        };
+        let couplings = [
+            LinearCoupling::new(vec![0.0, 1.0, 1.0, 1.0, 0.0], 0.0).unwrap(),
+            LinearCoupling::new(vec![-1.0, 0.0, 0.0, 0.0, 1.0], 0.0).unwrap(),
+        ];
+        let scale = vec![1.0; layout.len()];
+        let e = Elimination::new(&layout, &couplings, &scale).unwrap();
+        // 3 durations plus 3 kinds x 2 knots x 3 kept joints.
+        assert_eq!(e.columns, 3 + 3 * 2 * 3);
+        for k in 1..3 {
+            assert!(e.column[layout.velocity(k, 3).unwrap()].is_none());
+            assert!(e.column[layout.position(k, 4).unwrap()].is_none());
+            assert!(e.column[layout.acceleration(k, 1).unwrap()].is_some());
+        }
+    }
+
+    proptest! {
+        /// Whatever the couplings (dependent ones included) and scales, every expanded step
+        /// keeps every coupling exactly, and the kept variables are the QP's columns.
+        #[test]
+        fn expanded_steps_keep_every_coupling(
+            raw in proptest::collection::vec(proptest::collection::vec(-2.0f64..2.0, 4), 1..4),
+            scales in proptest::collection::vec(0.1f64..10.0, 4),
+            x in proptest::collection::vec(-1.0f64..1.0, 64),
+            repeat in any::<bool>(),
+        ) {
+            let layout = Layout { m: 3, dof: 4, free_positions: true };
+            let mut couplings: Vec<LinearCoupling> = raw
+                .iter()
+                .map(|c| LinearCoupling::new(c.clone(), 0.0).unwrap())
+                .collect();
+            if repeat {
+                let twice: Vec<f64> = raw[0].iter().map(|c| 2.0 * c).collect();
+                couplings.push(LinearCoupling::new(twice, 0.0).unwrap());
+            }
+            let n = layout.len();
+            let scale: Vec<f64> = (0..n).map(|c| scales[c % 4]).collect();
+            let Some(e) = Elimination::new(&layout, &couplings, &scale) else {
+                return Ok(());
+            };
+            prop_assert!(e.columns < n);
+            let y = e.expand(&x[..e.columns]);
+            let size: f64 = raw.iter().flatten().fold(1.0f64, |m, c| m.max(c.abs()));
+            prop_assert!(residuals(&layout, &couplings, &scale, &y) <= 1e-9 * size * size * 100.0);
+            for (c, col) in e.column.iter().enumerate() {
+                if let Some(k) = col {
+                    // A kept variable is its column, bit for bit.
+                    prop_assert_eq!(y[c].to_bits(), x[*k].to_bits());
+                }
+            }
+        }
     }
 }
