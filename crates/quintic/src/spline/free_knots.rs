@@ -17,8 +17,7 @@
 //!   acceleration keeps its limit as a row (on experiment 2, the tool's two couplings take
 //!   a five-knot QP from 81 columns and 264 rows to 51 and about 170; callgrind of `pickup
 //!   plan` 8.48 G to 5.57 G instructions; totals over the motion study's 124 `optimal`
-//!   plans 0.14 % lower, docs/BENCHMARKS.md "optimal, session 5"). Where the couplings
-//!   cannot be solved so (a scale not positive), they stay equality rows.
+//!   plans 0.14 % lower, docs/BENCHMARKS.md "optimal, session 5").
 //!
 //! Time scaling does not change the path, so it keeps the clearance. A step is accepted
 //! only when the scaled candidate meets the limits by the exact extrema, its clearance is

@@ -243,32 +243,9 @@ pub(crate) fn solve_counted(
     }
 
     // Free knots: the couplings solved for some joints (their variables are combinations
-    // of the others' in the QP); where that is not possible, equality rows.
+    // of the others' in the QP, so the couplings hold for every step).
     let elimination = free.and_then(|f| Elimination::new(&layout, f.couplings, &scale));
     let mut rows = Rows::default();
-    if let Some(f) = free
-        && elimination.is_none()
-    {
-        // Couplings hold along the whole motion iff they hold for the knot positions,
-        // velocities and accelerations (every piece is linear in them, one duration for
-        // all joints): keep Σ c_j Δx_kj = 0 for each.
-        for k in 1..layout.m {
-            for coupling in f.couplings {
-                let kinds: [ColumnOf; 3] =
-                    [Layout::position, Layout::velocity, Layout::acceleration];
-                for column in kinds {
-                    let entries: Vec<(usize, f64)> = coupling
-                        .coefficients
-                        .iter()
-                        .enumerate()
-                        .filter_map(|(j, &cj)| column(&layout, k, j).map(|c| (c, cj * scale[c])))
-                        .collect();
-                    rows.push(&entries, 0.0);
-                }
-            }
-        }
-        rows.equalities = rows.b.len();
-    }
     match elimination {
         None => {
             for c in 0..n {
@@ -282,8 +259,8 @@ pub(crate) fn solve_counted(
             for c in 0..n {
                 match e.column[c] {
                     Some(col) => {
-                        rows.push_reduced(&[(col, 1.0)], upper[c]);
-                        rows.push_reduced(&[(col, -1.0)], -lower[c]);
+                        rows.push(&[(col, 1.0)], upper[c]);
+                        rows.push(&[(col, -1.0)], -lower[c]);
                     }
                     None => {
                         let reach: f64 = e.terms[c].iter().map(|t| rho * t.1.abs()).sum();
@@ -292,7 +269,7 @@ pub(crate) fn solve_counted(
                             if bound < reach {
                                 let entries: Vec<(usize, f64)> =
                                     e.terms[c].iter().map(|&(col, f)| (col, sign * f)).collect();
-                                rows.push_reduced(&entries, bound);
+                                rows.push(&entries, bound);
                             }
                         }
                     }
@@ -602,7 +579,7 @@ fn add_clearance_rows(
                 base,
                 entries: entries.clone(),
             });
-            rows.push_reduced(&entries, base);
+            rows.push(&entries, base);
         }
     }
 }
@@ -612,7 +589,7 @@ fn add_clearance_rows(
 /// Gauss-Jordan elimination with the largest coefficient as pivot, the last joint on a
 /// tie) gives one pivot joint whose position, velocity and acceleration steps at every
 /// interior knot follow from the other joints' of that knot. The couplings then hold
-/// exactly for every step, without their equality rows, and the QP loses those variables
+/// exactly for every step, without equality rows, and the QP loses those variables
 /// (on the tool's two couplings of the pipeline, 30 of 81 columns and 30 equality rows
 /// of experiment 2's five-knot QPs). The trust region is the box of the kept variables;
 /// an eliminated knot velocity or acceleration keeps its limit as a row where the box can
@@ -633,7 +610,9 @@ const PIVOT_TOLERANCE: f64 = 1e-9;
 
 impl Elimination {
     /// The elimination of `couplings` for `layout` (free positions) with the variable
-    /// scales `scale`; `None` when there is nothing to eliminate or a scale is not positive.
+    /// scales `scale` (positive: limits and position units; a zero or non-finite one would
+    /// make the rows non-finite, which [`solve_qp`] refuses); `None` when there is nothing
+    /// to eliminate (no couplings, or only zero ones, which every step keeps).
     fn new(layout: &Layout, couplings: &[LinearCoupling], scale: &[f64]) -> Option<Elimination> {
         let dof = layout.dof;
         if !layout.free_positions || couplings.is_empty() {
@@ -703,9 +682,6 @@ impl Elimination {
                     let (Some(r), Some(cp)) = (*solved, kind(layout, k, p)) else {
                         continue;
                     };
-                    if !(scale[cp] > 0.0 && scale[cp].is_finite()) {
-                        return None;
-                    }
                     // x_p = offset - Σ_{j kept} R_rj x_j, so Δx_p = -Σ R_rj Δx_j; in the
                     // scaled variables y = Δx / scale.
                     for (j, &coefficient) in rows[r].iter().enumerate() {
@@ -821,10 +797,7 @@ fn solve_qp(
     };
     let m_rows = rows.b.len();
     let a = rows.csc(n);
-    let cones = [
-        SupportedConeT::ZeroConeT(rows.equalities),
-        SupportedConeT::NonnegativeConeT(m_rows - rows.equalities),
-    ];
+    let cones = [SupportedConeT::NonnegativeConeT(m_rows)];
     let settings = DefaultSettings {
         verbose: false,
         max_iter: options.solver_max_iterations,
@@ -900,16 +873,15 @@ fn add_collocation_rows(
     }
 }
 
-/// Constraint rows `A y <= b` as triplets.
+/// Constraint rows `A y <= b` as triplets, over the QP's columns.
 #[derive(Debug, Default)]
 struct Rows {
-    /// The first `equalities` rows are `A y = b`, the rest `A y <= b`.
-    equalities: usize,
     /// Provenance of the collocation rows.
     info: Vec<RowInfo>,
     /// The clearance rows.
     clearance: Vec<ClearanceRow>,
-    /// The couplings solved for some joints, if they are: rows are then in its columns.
+    /// The couplings solved for some joints, if any: the QP's columns are then its kept
+    /// variables.
     elimination: Option<Elimination>,
     row: Vec<usize>,
     col: Vec<usize>,
@@ -918,18 +890,6 @@ struct Rows {
 }
 
 impl Rows {
-    /// Pushes the row `entries · y <= rhs` (equality among the first `equalities`) over the
-    /// variables of the layout.
-    fn push(&mut self, entries: &[(usize, f64)], rhs: f64) {
-        match self.elimination {
-            Some(_) => {
-                let reduced = self.reduced(entries);
-                self.push_reduced(&reduced, rhs);
-            }
-            None => self.push_reduced(entries, rhs),
-        }
-    }
-
     /// `entries` over the layout's variables as entries over the QP's columns (each
     /// column once).
     fn reduced(&self, entries: &[(usize, f64)]) -> Vec<(usize, f64)> {
@@ -949,7 +909,7 @@ impl Rows {
     }
 
     /// Pushes a row over the QP's columns (no column twice).
-    fn push_reduced(&mut self, entries: &[(usize, f64)], rhs: f64) {
+    fn push(&mut self, entries: &[(usize, f64)], rhs: f64) {
         self.push_signed(entries, 1.0, rhs);
     }
 
