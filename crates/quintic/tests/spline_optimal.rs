@@ -197,11 +197,13 @@ fn a_seed_through_the_obstacle_or_a_broken_coupling_is_an_error() {
 fn a_stalled_stage_stops_early_within_one_percent_of_the_patient_run() {
     let points = waypoints();
     let lim = limits(2);
+    // The stall rule alone (the stage rule of `stage_trust_radius` off in both runs).
     let run = |stall_tolerance: f64| {
         let mut certify = |s: &Spline| certified_clear(s, &DISC, 2.0);
         let options = OptimalOptions {
             clearance_margin: MARGIN,
             stall_tolerance,
+            stage_trust_radius: 0.0,
             ..OptimalOptions::default()
         };
         quintic::optimal(&points, &lim, &DISC, &[], &options, &mut certify).unwrap()
@@ -227,6 +229,38 @@ fn a_stalled_stage_stops_early_within_one_percent_of_the_patient_run() {
         stalling.report().iterations,
         patient.report().iterations
     );
+}
+
+#[test]
+fn a_collapsed_stage_hands_over_to_more_knots_within_one_percent() {
+    let points = waypoints();
+    let lim = limits(2);
+    let run = |stage_trust_radius: f64| {
+        let mut certify = |s: &Spline| certified_clear(s, &DISC, 2.0);
+        let options = OptimalOptions {
+            clearance_margin: MARGIN,
+            stage_trust_radius,
+            ..OptimalOptions::default()
+        };
+        quintic::optimal(&points, &lim, &DISC, &[], &options, &mut certify).unwrap()
+    };
+    let without = run(0.0);
+    let with = run(OptimalOptions::default().stage_trust_radius);
+    assert!(certified_clear(&without, &DISC, 2.0));
+    assert!(certified_clear(&with, &DISC, 2.0));
+    let (a, b) = (with.total_duration(), without.total_duration());
+    eprintln!(
+        "stage rule {a:.5} s in {} subproblems, without {b:.5} s in {}",
+        with.report().iterations,
+        without.report().iterations
+    );
+    assert!(
+        with.report().iterations < without.report().iterations,
+        "{:?} vs {:?}",
+        with.report(),
+        without.report()
+    );
+    assert!(a <= b * (1.0 + 1e-2), "stage rule {a} s vs without {b} s");
 }
 
 #[test]

@@ -176,3 +176,27 @@ fn a_negative_or_nan_restore_depth_is_a_typed_error() {
         );
     }
 }
+
+#[test]
+fn a_stage_trust_radius_outside_its_range_is_a_typed_error() {
+    let mut yes = |_: &Spline| true;
+    let points = vec![vec![0.0, 0.0], vec![1.0, 0.5]];
+    let initial = OptimalOptions::default().spline.initial_trust_radius;
+    for radius in [-1e-3, initial, 2.0 * initial, f64::NAN, f64::INFINITY] {
+        let options = OptimalOptions {
+            stage_trust_radius: radius,
+            ..OptimalOptions::default()
+        };
+        let err = quintic::optimal(&points, &limits(), &DISC, &[], &options, &mut yes).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                QuinticError::InvalidOption {
+                    field: "stage_trust_radius",
+                    ..
+                }
+            ),
+            "{radius}: {err:?}"
+        );
+    }
+}

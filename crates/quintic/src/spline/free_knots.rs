@@ -66,7 +66,9 @@
 //! than `knot_gain`), so never slower than any seed. A stage stops when its total gained
 //! less than [`OptimalOptions::stall_tolerance`] over the last
 //! [`OptimalOptions::stall_iterations`] subproblems (on experiment 2 the 3-knot stage
-//! otherwise crawls 130 subproblems at a relative 1e-6 each). Bounded by
+//! otherwise crawls 130 subproblems at a relative 1e-6 each), and a stage that more knots
+//! can follow stops when its trust radius falls below
+//! [`OptimalOptions::stage_trust_radius`]. Bounded by
 //! [`OptimalOptions::max_total_iterations`] subproblems and the optional
 //! [`OptimalOptions::max_wall_time`]; deterministic without the latter.
 
@@ -187,6 +189,17 @@ pub struct OptimalOptions {
     pub stall_tolerance: f64,
     /// The window of [`OptimalOptions::stall_tolerance`], in subproblems (>= 1); default 6.
     pub stall_iterations: usize,
+    /// A stage that knot insertion can still follow (fewer than
+    /// [`OptimalOptions::max_knots`] `- knots_per_stage` interior knots) stops when its trust
+    /// radius falls below this (the relative units of
+    /// [`SplineOptions::initial_trust_radius`]; in [0, `initial_trust_radius`), 0 never):
+    /// a collapsed trust region there means the knots, not the model, hold the progress back,
+    /// and the next stage's extra knots move on at larger steps. Default 0.01: on
+    /// experiment 2 the 3-knot stage otherwise crawls from 2.55 s to 2.39 s over 70
+    /// subproblems at radii of 0.004-0.016 (125 subproblems in all, 2.2514 s; with the
+    /// rule 65, 2.2398 s); over the motion study's 124 `optimal` plans the totals are the
+    /// same to 0.03 % (0.03 loses 0.35 %; docs/BENCHMARKS.md "optimal, session 5").
+    pub stage_trust_radius: f64,
     /// Bound on subproblems over all seeds and stages (>= 1); default 600.
     pub max_total_iterations: usize,
     /// Optional wall-clock budget of the whole optimisation (the result then depends on the
@@ -213,6 +226,7 @@ impl Default for OptimalOptions {
             knot_gain: 2e-3,
             stall_tolerance: 1e-4,
             stall_iterations: 6,
+            stage_trust_radius: 0.01,
             max_total_iterations: 600,
             max_wall_time: None,
             restore_depth: f64::INFINITY,
@@ -334,6 +348,13 @@ impl OptimalOptions {
                 self.restore_depth,
                 self.restore_depth >= 0.0,
                 ">= 0 (may be infinite)",
+            ),
+            (
+                "stage_trust_radius",
+                self.stage_trust_radius,
+                self.stage_trust_radius >= 0.0
+                    && self.stage_trust_radius < self.spline.initial_trust_radius,
+                "in [0, spline.initial_trust_radius)",
             ),
         ] {
             if !ok {
@@ -847,6 +868,13 @@ impl Run<'_, '_> {
             }
             if rho < opts.min_trust_radius {
                 self.report.stop = StopReason::TrustRegionCollapsed;
+                break;
+            }
+            // A stage that knot insertion can still follow ends once its trust region has
+            // collapsed: the knots, not the model, then hold the progress back.
+            if rho < self.options.stage_trust_radius
+                && m - 1 + self.options.knots_per_stage <= self.options.max_knots
+            {
                 break;
             }
             self.report.iterations += 1;
