@@ -189,7 +189,7 @@ pub struct OptimalOptions {
     pub stall_tolerance: f64,
     /// The window of [`OptimalOptions::stall_tolerance`], in subproblems (>= 1); default 6.
     pub stall_iterations: usize,
-    /// A stage that knot insertion can still follow (fewer than
+    /// A stage that knot insertion can still follow (at most
     /// [`OptimalOptions::max_knots`] `- knots_per_stage` interior knots) stops when its trust
     /// radius falls below this (the relative units of
     /// [`SplineOptions::initial_trust_radius`]; in [0, `initial_trust_radius`), 0 never):

@@ -688,6 +688,8 @@ impl Elimination {
                         if j == p || pivot[j].is_some() || coefficient == 0.0 {
                             continue;
                         }
+                        // Both always exist (free positions, an interior knot, a kept
+                        // joint); the proptest below checks every coupling on the result.
                         let cj = kind(layout, k, j)?;
                         let f = -coefficient * scale[cj] / scale[cp];
                         terms[cp].push((column[cj]?, f));
