@@ -118,6 +118,44 @@ fn couplings_hold_along_the_whole_motion() {
 }
 
 #[test]
+fn a_weighted_coupling_between_joints_of_other_limits_holds_along_the_whole_motion() {
+    // 2 q0 + q2 = 0, joint 2 with other limits than joint 0: the elimination's factor
+    // (coefficients and the ratio of the joints' variable scales) is not 1 here.
+    let disc = Disc { dof: 3, ..DISC };
+    let points: Vec<Vec<f64>> = waypoints()
+        .iter()
+        .map(|p| vec![p[0], p[1], -2.0 * p[0]])
+        .collect();
+    let mut lim = limits(3);
+    lim[2] = Limits::new(3.0, 1.7).unwrap();
+    let coupling = LinearCoupling::new(vec![2.0, 0.0, 1.0], 0.0).unwrap();
+    let mut certify = |s: &Spline| certified_clear(s, &disc, 2.0);
+    let s = quintic::optimal(
+        &points,
+        &lim,
+        &disc,
+        std::slice::from_ref(&coupling),
+        &OptimalOptions::default(),
+        &mut certify,
+    )
+    .unwrap();
+    assert!(s.total_duration() < r2r_total(&points, &lim));
+    // The knots moved (not only the seed's), and the coupling holds everywhere.
+    assert!(s.report().accepted_steps > 0, "{:?}", s.report());
+    for seg in s.trajectory().segments() {
+        for k in 0..=100 {
+            let t = seg.duration() * f64::from(k) / 100.0;
+            let q: Vec<f64> = seg.joints().iter().map(|p| p.position(t)).collect();
+            assert!(
+                coupling.residual(&q).abs() <= COUPLING_TOL,
+                "{}",
+                coupling.residual(&q)
+            );
+        }
+    }
+}
+
+#[test]
 fn a_straight_line_through_the_obstacle_is_bent_clear() {
     let lim = limits(2);
     // 2.5 cm off the disc's centre at its middle (exactly through the centre the
@@ -261,6 +299,26 @@ fn a_collapsed_stage_hands_over_to_more_knots_within_one_percent() {
         without.report()
     );
     assert!(a <= b * (1.0 + 1e-2), "stage rule {a} s vs without {b} s");
+    // Where no stage can follow (no knots to add), the rule never applies.
+    let single = |stage_trust_radius: f64| {
+        let mut certify = |s: &Spline| certified_clear(s, &DISC, 2.0);
+        let options = OptimalOptions {
+            clearance_margin: MARGIN,
+            stage_trust_radius,
+            max_knots: OptimalOptions::default().initial_knots,
+            ..OptimalOptions::default()
+        };
+        quintic::optimal(&points, &lim, &DISC, &[], &options, &mut certify).unwrap()
+    };
+    let (on, off) = (
+        single(OptimalOptions::default().stage_trust_radius),
+        single(0.0),
+    );
+    assert_eq!(on.report().iterations, off.report().iterations);
+    assert_eq!(
+        on.total_duration().to_bits(),
+        off.total_duration().to_bits()
+    );
 }
 
 #[test]

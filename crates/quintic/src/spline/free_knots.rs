@@ -15,7 +15,8 @@
 //!   joint each (Gauss-Jordan elimination, largest coefficient as pivot): the QP keeps only
 //!   the other joints' knot variables and no equality rows; an eliminated knot velocity or
 //!   acceleration keeps its limit as a row (on experiment 2, the tool's two couplings take
-//!   a five-knot QP from 81 columns and 264 rows to 51 and about 170; callgrind of `pickup
+//!   a five-knot QP from 81 columns to 51, and the run's QPs from 228 rows on average to
+//!   169; callgrind of `pickup
 //!   plan` 8.48 G to 5.57 G instructions; totals over the motion study's 124 `optimal`
 //!   plans 0.14 % lower, docs/BENCHMARKS.md "optimal, session 5").
 //!
@@ -194,7 +195,10 @@ pub struct OptimalOptions {
     /// radius falls below this (the relative units of
     /// [`SplineOptions::initial_trust_radius`]; in [0, `initial_trust_radius`), 0 never):
     /// a collapsed trust region there means the knots, not the model, hold the progress back,
-    /// and the next stage's extra knots move on at larger steps. Default 0.01: on
+    /// and the next stage's extra knots move on at larger steps. Where no stage follows
+    /// after all (the next one gained less than [`OptimalOptions::knot_gain`], or the
+    /// knots could not be split), the stage the result came from resumes without the rule.
+    /// Default 0.01: on
     /// experiment 2 the 3-knot stage otherwise crawls from 2.55 s to 2.39 s over 70
     /// subproblems at radii of 0.004-0.016 (125 subproblems in all, 2.2514 s; with the
     /// rule 65, 2.2398 s); over the motion study's 124 `optimal` plans the totals are the
@@ -616,6 +620,10 @@ struct Run<'a, 'c> {
     report: SplineReport,
     /// The convex subproblems' work so far (the `smooth` seed's included).
     counts: SolveCounts,
+    /// Whether [`OptimalOptions::stage_trust_radius`] may end a stage.
+    stage_rule: bool,
+    /// Whether the last [`Run::steps`] ended on that rule.
+    cut: bool,
 }
 
 impl Run<'_, '_> {
@@ -871,10 +879,13 @@ impl Run<'_, '_> {
                 break;
             }
             // A stage that knot insertion can still follow ends once its trust region has
-            // collapsed: the knots, not the model, then hold the progress back.
-            if rho < self.options.stage_trust_radius
+            // collapsed: the knots, not the model, then hold the progress back. (Should no
+            // stage follow after all, `optimal` resumes this one without the rule.)
+            if self.stage_rule
+                && rho < self.options.stage_trust_radius
                 && m - 1 + self.options.knots_per_stage <= self.options.max_knots
             {
+                self.cut = true;
                 break;
             }
             self.report.iterations += 1;
@@ -1003,6 +1014,8 @@ pub fn optimal(
         margin: options.clearance_margin,
         deadline: options.max_wall_time.map(|budget| started + budget),
         counts: SolveCounts::default(),
+        stage_rule: true,
+        cut: false,
         report: SplineReport {
             seed: SeedKind::RestToRest,
             seed_total: rest.total(),
@@ -1109,6 +1122,8 @@ pub fn optimal(
         .reduce(|a, b| if b.total() < a.total() { b } else { a })
         .unwrap_or_else(|| best.clone());
     let mut current = run.descend(start);
+    // Whether the stage `current` came from ended on the stage rule.
+    let mut current_cut = run.cut;
     // Knot insertion while it pays.
     while current.h.len() - 1 + options.knots_per_stage <= options.max_knots
         && run.iterations_left() > 0
@@ -1125,9 +1140,19 @@ pub fn optimal(
         let gain = (current.total() - next.total()) / current.total();
         if next.total() < current.total() {
             current = next;
+            current_cut = run.cut;
         }
         if gain < options.knot_gain {
             break;
+        }
+    }
+    // The stage rule ended the result's stage, but no stage followed it: that stage goes on
+    // without the rule, to its own stop.
+    if current_cut && run.iterations_left() > 0 && !run.out_of_time() {
+        run.stage_rule = false;
+        let resumed = run.descend(current.clone());
+        if resumed.total() < current.total() {
+            current = resumed;
         }
     }
     if current.total() < best.total() {

@@ -8,7 +8,9 @@
 //! acceleration change `Δa_kj / amax_j`. The objective is the relative change of the total
 //! time to second order (fixed knots: `Σ h_i (-w_i + w_i²) / T`, the expansion of
 //! `Σ h_i / (1 + w_i)`; free knots: the linear `Σ h_i u_i / T`), plus a small proximal term
-//! `PROXIMAL_WEIGHT / (2 m) |y|²` that makes the solution unique.
+//! `PROXIMAL_WEIGHT / (2 m) |x|²` over the QP's columns `x` that makes the solution unique
+//! (`x = y`, except that with free knots under couplings the variables the couplings solve
+//! for are not columns: `Elimination`).
 //!
 //! Why rates: the dominant terms of a piece's velocity, acceleration and jerk are
 //! `d Bd⁽ⁿ⁾(s) h⁻ⁿ`, which are `d Bd⁽ⁿ⁾ σⁿ` in the rate `σ = 1 / h`: linear for the
@@ -23,7 +25,8 @@
 //! points away from its limit (`±g < 0`) is left out too (the cutting planes of the
 //! correction rounds keep both signs): on experiment 2 that saves a quarter of the rows
 //! for the same totals. Knot velocities and accelerations are bounded exactly by
-//! the box (they are variables).
+//! the box (they are variables); those the couplings solve for by rows of their limits,
+//! where the box of the kept variables can reach them.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -610,9 +613,12 @@ const PIVOT_TOLERANCE: f64 = 1e-9;
 
 impl Elimination {
     /// The elimination of `couplings` for `layout` (free positions) with the variable
-    /// scales `scale` (positive: limits and position units; a zero or non-finite one would
-    /// make the rows non-finite, which [`solve_qp`] refuses); `None` when there is nothing
-    /// to eliminate (no couplings, or only zero ones, which every step keeps).
+    /// scales `scale` (positive: limits and position units; a zero or non-finite scale of
+    /// an eliminated variable would make its factors non-finite, which [`solve_qp`]
+    /// refuses); `None` when there is nothing to eliminate (no couplings, or only zero
+    /// ones, which every step keeps). A coupling nearly dependent on the ones before it
+    /// (by more than `PIVOT_TOLERANCE`) is still solved for: its factors are then large,
+    /// but every coupling holds.
     fn new(layout: &Layout, couplings: &[LinearCoupling], scale: &[f64]) -> Option<Elimination> {
         let dof = layout.dof;
         if !layout.free_positions || couplings.is_empty() {
@@ -688,11 +694,11 @@ impl Elimination {
                         if j == p || pivot[j].is_some() || coefficient == 0.0 {
                             continue;
                         }
-                        // Both always exist (free positions, an interior knot, a kept
-                        // joint); the proptest below checks every coupling on the result.
-                        let cj = kind(layout, k, j)?;
+                        // Both exist: free positions, an interior knot, a kept joint (the
+                        // proptest below checks every coupling on the result).
+                        let cj = kind(layout, k, j).expect("interior knot, free positions");
                         let f = -coefficient * scale[cj] / scale[cp];
-                        terms[cp].push((column[cj]?, f));
+                        terms[cp].push((column[cj].expect("a kept joint"), f));
                     }
                 }
             }
@@ -1007,7 +1013,7 @@ mod tests {
         #[test]
         fn expanded_steps_keep_every_coupling(
             raw in proptest::collection::vec(proptest::collection::vec(-2.0f64..2.0, 4), 1..4),
-            scales in proptest::collection::vec(0.1f64..10.0, 4),
+            scales in proptest::collection::vec(0.1f64..10.0, 64),
             x in proptest::collection::vec(-1.0f64..1.0, 64),
             repeat in any::<bool>(),
         ) {
@@ -1021,8 +1027,12 @@ mod tests {
                 couplings.push(LinearCoupling::new(twice, 0.0).unwrap());
             }
             let n = layout.len();
-            let scale: Vec<f64> = (0..n).map(|c| scales[c % 4]).collect();
-            let Some(e) = Elimination::new(&layout, &couplings, &scale) else {
+            // One scale per variable (knot, kind and joint), as the QP's differ.
+            let scale: Vec<f64> = scales[..n].to_vec();
+            let any = raw.iter().flatten().any(|&c| c != 0.0);
+            let e = Elimination::new(&layout, &couplings, &scale);
+            prop_assert_eq!(e.is_some(), any);
+            let Some(e) = e else {
                 return Ok(());
             };
             prop_assert!(e.columns < n);
