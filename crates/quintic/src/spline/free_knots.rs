@@ -201,8 +201,9 @@ pub struct OptimalOptions {
     /// Default 0.01: on
     /// experiment 2 the 3-knot stage otherwise crawls from 2.55 s to 2.39 s over 70
     /// subproblems at radii of 0.004-0.016 (125 subproblems in all, 2.2514 s; with the
-    /// rule 65, 2.2398 s); over the motion study's 124 `optimal` plans the totals are the
-    /// same to 0.03 % (0.03 loses 0.35 %; docs/BENCHMARKS.md "optimal, session 5").
+    /// rule 71, 2.2398 s); over the motion study's 124 `optimal` plans the totals sum to
+    /// 0.02 % less (0.03 instead of 0.01 loses 0.35 %; docs/BENCHMARKS.md "optimal,
+    /// session 5").
     pub stage_trust_radius: f64,
     /// Bound on subproblems over all seeds and stages (>= 1); default 600.
     pub max_total_iterations: usize,
