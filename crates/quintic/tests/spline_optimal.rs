@@ -12,6 +12,42 @@ use disc::{DISC, Disc, MARGIN, certified_clear};
 /// Coupling residual allowed along the motion (rad).
 const COUPLING_TOL: f64 = 1e-9;
 
+/// `quintic::optimal` through `points` round `disc`, every step certified by the rigorous
+/// clearance certificate (`vmax` 2 rad/s, as `limits`).
+fn certified_optimal(
+    points: &[Vec<f64>],
+    lim: &[Limits],
+    disc: &Disc,
+    couplings: &[LinearCoupling],
+    options: &OptimalOptions,
+) -> Spline {
+    let mut certify = |s: &Spline| certified_clear(s, disc, 2.0);
+    quintic::optimal(points, lim, disc, couplings, options, &mut certify).unwrap()
+}
+
+/// The default options with the clearance margin of the certificate.
+fn with_margin() -> OptimalOptions {
+    OptimalOptions {
+        clearance_margin: MARGIN,
+        ..OptimalOptions::default()
+    }
+}
+
+/// `coupling` holds at 101 samples of every piece of `s`.
+fn assert_coupling_holds(s: &Spline, coupling: &LinearCoupling) {
+    for seg in s.trajectory().segments() {
+        for k in 0..=100 {
+            let t = seg.duration() * f64::from(k) / 100.0;
+            let q: Vec<f64> = seg.joints().iter().map(|p| p.position(t)).collect();
+            assert!(
+                coupling.residual(&q).abs() <= COUPLING_TOL,
+                "{}",
+                coupling.residual(&q)
+            );
+        }
+    }
+}
+
 fn limits(dof: usize) -> Vec<Limits> {
     (0..dof).map(|_| Limits::new(2.0, 1.0).unwrap()).collect()
 }
@@ -97,24 +133,15 @@ fn couplings_hold_along_the_whole_motion() {
         .collect();
     let lim = limits(3);
     let coupling = LinearCoupling::new(vec![1.0, 0.0, 1.0], 0.0).unwrap();
-    let mut certify = |s: &Spline| certified_clear(s, &disc, 2.0);
-    let s = quintic::optimal(
+    let s = certified_optimal(
         &points,
         &lim,
         &disc,
         std::slice::from_ref(&coupling),
         &OptimalOptions::default(),
-        &mut certify,
-    )
-    .unwrap();
+    );
     assert!(s.total_duration() < r2r_total(&points, &lim));
-    for seg in s.trajectory().segments() {
-        for k in 0..=100 {
-            let t = seg.duration() * f64::from(k) / 100.0;
-            let q: Vec<f64> = seg.joints().iter().map(|p| p.position(t)).collect();
-            assert!(coupling.residual(&q).abs() <= COUPLING_TOL);
-        }
-    }
+    assert_coupling_holds(&s, &coupling);
 }
 
 #[test]
@@ -129,30 +156,17 @@ fn a_weighted_coupling_between_joints_of_other_limits_holds_along_the_whole_moti
     let mut lim = limits(3);
     lim[2] = Limits::new(3.0, 1.7).unwrap();
     let coupling = LinearCoupling::new(vec![2.0, 0.0, 1.0], 0.0).unwrap();
-    let mut certify = |s: &Spline| certified_clear(s, &disc, 2.0);
-    let s = quintic::optimal(
+    let s = certified_optimal(
         &points,
         &lim,
         &disc,
         std::slice::from_ref(&coupling),
         &OptimalOptions::default(),
-        &mut certify,
-    )
-    .unwrap();
+    );
     assert!(s.total_duration() < r2r_total(&points, &lim));
     // The knots moved (not only the seed's), and the coupling holds everywhere.
     assert!(s.report().accepted_steps > 0, "{:?}", s.report());
-    for seg in s.trajectory().segments() {
-        for k in 0..=100 {
-            let t = seg.duration() * f64::from(k) / 100.0;
-            let q: Vec<f64> = seg.joints().iter().map(|p| p.position(t)).collect();
-            assert!(
-                coupling.residual(&q).abs() <= COUPLING_TOL,
-                "{}",
-                coupling.residual(&q)
-            );
-        }
-    }
+    assert_coupling_holds(&s, &coupling);
 }
 
 #[test]
@@ -161,12 +175,7 @@ fn a_straight_line_through_the_obstacle_is_bent_clear() {
     // 2.5 cm off the disc's centre at its middle (exactly through the centre the
     // clearance's gradient points along the line, and bending has no side to push to).
     let through = vec![vec![0.0, 0.0], vec![1.0, 0.05]];
-    let mut certify = |s: &Spline| certified_clear(s, &DISC, 2.0);
-    let options = OptimalOptions {
-        clearance_margin: MARGIN,
-        ..OptimalOptions::default()
-    };
-    let s = quintic::optimal(&through, &lim, &DISC, &[], &options, &mut certify).unwrap();
+    let s = certified_optimal(&through, &lim, &DISC, &[], &with_margin());
     assert_eq!(s.report().seed, quintic::SeedKind::BentLine);
     assert!(certified_clear(&s, &DISC, 2.0));
     assert!(s.report().limit_ratio <= 1.0);
@@ -237,14 +246,12 @@ fn a_stalled_stage_stops_early_within_one_percent_of_the_patient_run() {
     let lim = limits(2);
     // The stall rule alone (the stage rule of `stage_trust_radius` off in both runs).
     let run = |stall_tolerance: f64| {
-        let mut certify = |s: &Spline| certified_clear(s, &DISC, 2.0);
         let options = OptimalOptions {
-            clearance_margin: MARGIN,
             stall_tolerance,
             stage_trust_radius: 0.0,
-            ..OptimalOptions::default()
+            ..with_margin()
         };
-        quintic::optimal(&points, &lim, &DISC, &[], &options, &mut certify).unwrap()
+        certified_optimal(&points, &lim, &DISC, &[], &options)
     };
     let patient = run(0.0);
     let stalling = run(OptimalOptions::default().stall_tolerance);
@@ -273,17 +280,19 @@ fn a_stalled_stage_stops_early_within_one_percent_of_the_patient_run() {
 fn a_collapsed_stage_hands_over_to_more_knots_within_one_percent() {
     let points = waypoints();
     let lim = limits(2);
-    let run = |stage_trust_radius: f64| {
-        let mut certify = |s: &Spline| certified_clear(s, &DISC, 2.0);
+    // With the stage rule at `stage_trust_radius`, at most `max_knots` interior knots.
+    let run = |stage_trust_radius: f64, max_knots: usize| {
         let options = OptimalOptions {
-            clearance_margin: MARGIN,
             stage_trust_radius,
-            ..OptimalOptions::default()
+            max_knots,
+            ..with_margin()
         };
-        quintic::optimal(&points, &lim, &DISC, &[], &options, &mut certify).unwrap()
+        certified_optimal(&points, &lim, &DISC, &[], &options)
     };
-    let without = run(0.0);
-    let with = run(OptimalOptions::default().stage_trust_radius);
+    let rule = OptimalOptions::default().stage_trust_radius;
+    let max_knots = OptimalOptions::default().max_knots;
+    let without = run(0.0, max_knots);
+    let with = run(rule, max_knots);
     assert!(certified_clear(&without, &DISC, 2.0));
     assert!(certified_clear(&with, &DISC, 2.0));
     let (a, b) = (with.total_duration(), without.total_duration());
@@ -300,20 +309,8 @@ fn a_collapsed_stage_hands_over_to_more_knots_within_one_percent() {
     );
     assert!(a <= b * (1.0 + 1e-2), "stage rule {a} s vs without {b} s");
     // Where no stage can follow (no knots to add), the rule never applies.
-    let single = |stage_trust_radius: f64| {
-        let mut certify = |s: &Spline| certified_clear(s, &DISC, 2.0);
-        let options = OptimalOptions {
-            clearance_margin: MARGIN,
-            stage_trust_radius,
-            max_knots: OptimalOptions::default().initial_knots,
-            ..OptimalOptions::default()
-        };
-        quintic::optimal(&points, &lim, &DISC, &[], &options, &mut certify).unwrap()
-    };
-    let (on, off) = (
-        single(OptimalOptions::default().stage_trust_radius),
-        single(0.0),
-    );
+    let initial = OptimalOptions::default().initial_knots;
+    let (on, off) = (run(rule, initial), run(0.0, initial));
     assert_eq!(on.report().iterations, off.report().iterations);
     assert_eq!(
         on.total_duration().to_bits(),

@@ -154,49 +154,36 @@ fn a_seed_inside_the_margin_is_restored_and_certified() {
     eprintln!("restored: {:.4} s, {:?}", s.total_duration(), s.report());
 }
 
-#[test]
-fn a_negative_or_nan_restore_depth_is_a_typed_error() {
+/// `quintic::optimal` refuses `options` with [`QuinticError::InvalidOption`] on `field`.
+fn assert_invalid(options: &OptimalOptions, field: &str) {
     let mut yes = |_: &Spline| true;
     let points = vec![vec![0.0, 0.0], vec![1.0, 0.5]];
+    let err = quintic::optimal(&points, &limits(), &DISC, &[], options, &mut yes).unwrap_err();
+    assert!(
+        matches!(err, QuinticError::InvalidOption { field: f, .. } if f == field),
+        "{field}: {err:?}"
+    );
+}
+
+#[test]
+fn a_negative_or_nan_restore_depth_is_a_typed_error() {
     for depth in [-1.0, f64::NAN] {
         let options = OptimalOptions {
             restore_depth: depth,
             ..OptimalOptions::default()
         };
-        let err = quintic::optimal(&points, &limits(), &DISC, &[], &options, &mut yes).unwrap_err();
-        assert!(
-            matches!(
-                err,
-                QuinticError::InvalidOption {
-                    field: "restore_depth",
-                    ..
-                }
-            ),
-            "{err:?}"
-        );
+        assert_invalid(&options, "restore_depth");
     }
 }
 
 #[test]
 fn a_stage_trust_radius_outside_its_range_is_a_typed_error() {
-    let mut yes = |_: &Spline| true;
-    let points = vec![vec![0.0, 0.0], vec![1.0, 0.5]];
     let initial = OptimalOptions::default().spline.initial_trust_radius;
     for radius in [-1e-3, initial, 2.0 * initial, f64::NAN, f64::INFINITY] {
         let options = OptimalOptions {
             stage_trust_radius: radius,
             ..OptimalOptions::default()
         };
-        let err = quintic::optimal(&points, &limits(), &DISC, &[], &options, &mut yes).unwrap_err();
-        assert!(
-            matches!(
-                err,
-                QuinticError::InvalidOption {
-                    field: "stage_trust_radius",
-                    ..
-                }
-            ),
-            "{radius}: {err:?}"
-        );
+        assert_invalid(&options, "stage_trust_radius");
     }
 }
