@@ -211,24 +211,24 @@ pub(crate) fn solve_counted(
     }
     for k in 1..layout.m {
         for (j, l) in limits.iter().enumerate() {
-            let (v, a) = (it.velocity(k, j), it.acceleration(k, j));
-            if let Some(c) = layout.velocity(k, j) {
-                scale[c] = l.velocity;
-                limit_bounds[c] = (
-                    ((-l.velocity - v) / l.velocity).min(0.0),
-                    ((l.velocity - v) / l.velocity).max(0.0),
-                );
-                lower[c] = (-rho).max(limit_bounds[c].0);
-                upper[c] = rho.min(limit_bounds[c].1);
-            }
-            if let Some(c) = layout.acceleration(k, j) {
-                scale[c] = l.acceleration;
-                limit_bounds[c] = (
-                    ((-l.acceleration - a) / l.acceleration).min(0.0),
-                    ((l.acceleration - a) / l.acceleration).max(0.0),
-                );
-                lower[c] = (-rho).max(limit_bounds[c].0);
-                upper[c] = rho.min(limit_bounds[c].1);
+            let states = [
+                (layout.velocity(k, j), it.velocity(k, j), l.velocity),
+                (
+                    layout.acceleration(k, j),
+                    it.acceleration(k, j),
+                    l.acceleration,
+                ),
+            ];
+            for (column, value, limit) in states {
+                if let Some(c) = column {
+                    scale[c] = limit;
+                    limit_bounds[c] = (
+                        ((-limit - value) / limit).min(0.0),
+                        ((limit - value) / limit).max(0.0),
+                    );
+                    lower[c] = (-rho).max(limit_bounds[c].0);
+                    upper[c] = rho.min(limit_bounds[c].1);
+                }
             }
         }
     }
