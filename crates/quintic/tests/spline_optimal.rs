@@ -8,6 +8,9 @@ use quintic::{
 
 mod disc;
 use disc::{DISC, Disc, MARGIN, certified_clear};
+use rand_chacha::ChaCha8Rng;
+use rand_core::{RngCore, SeedableRng};
+use test_support::unit_f64;
 
 /// Coupling residual allowed along the motion (rad).
 const COUPLING_TOL: f64 = 1e-9;
@@ -351,4 +354,65 @@ fn stall_options_out_of_range_are_typed_errors() {
             "{err:?}"
         );
     }
+}
+
+fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
+    lo + (hi - lo) * unit_f64(rng.next_u64())
+}
+
+/// Seeded scenes (3-5 waypoints along a bump, a disc of random centre and radius below
+/// it): the result always passes the rigorous certificate and the limits, and wherever
+/// `smooth` through the same waypoints is clear too, `optimal` is never slower than it.
+#[test]
+fn optimal_is_never_slower_than_smooth_on_a_seeded_set_of_scenes() {
+    let lim = limits(2);
+    let options = OptimalOptions {
+        max_total_iterations: 200,
+        ..with_margin()
+    };
+    let mut compared = 0;
+    for seed in 0..6u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let n = 3 + (rng.next_u64() % 3) as usize;
+        let points: Vec<Vec<f64>> = (0..n)
+            .map(|k| {
+                let x = k as f64 / (n - 1) as f64;
+                vec![
+                    x,
+                    0.3 * (std::f64::consts::PI * x).sin() + uniform(&mut rng, -0.05, 0.05),
+                ]
+            })
+            .collect();
+        let disc = Disc {
+            dof: 2,
+            center: [uniform(&mut rng, 0.3, 0.7), uniform(&mut rng, -0.3, -0.15)],
+            radius: uniform(&mut rng, 0.05, 0.1),
+        };
+        let fixed = smooth(&points, &lim, &SplineOptions::default()).unwrap();
+        let mut certify = |s: &Spline| certified_clear(s, &disc, 2.0);
+        let Ok(opt) = quintic::optimal(&points, &lim, &disc, &[], &options, &mut certify) else {
+            continue;
+        };
+        assert!(certified_clear(&opt, &disc, 2.0), "seed {seed}: not clear");
+        assert!(opt.report().limit_ratio <= 1.0);
+        if certified_clear(&fixed, &disc, 2.0) {
+            compared += 1;
+            assert!(
+                opt.total_duration() <= fixed.total_duration(),
+                "seed {seed}: optimal {} vs smooth {}",
+                opt.total_duration(),
+                fixed.total_duration()
+            );
+        }
+        eprintln!(
+            "seed {seed}: {n} points, smooth {:.4} s, optimal {:.4} s ({} knots)",
+            fixed.total_duration(),
+            opt.total_duration(),
+            opt.waypoints().len()
+        );
+    }
+    assert!(
+        compared >= 3,
+        "only {compared} scenes where smooth is clear"
+    );
 }

@@ -1,8 +1,8 @@
 //! `timing.motion = "optimal"` measured, not asserted against a stored number: experiment 2
 //! verified within the goal of issue 9 (<= 2.30 s), the tool orientation held at every
 //! output sample (re-checked here with FK), the tool point clear of the pole by this file's
-//! own distance, experiment 3 reported, and `quintic::optimal` never slower than
-//! `quintic::smooth` on a seeded set of scenes.
+//! own distance and experiment 3 reported (`quintic::optimal` against `quintic::smooth` on
+//! seeded scenes is a test of `quintic` itself, in its `tests/spline_optimal.rs`).
 
 mod checklist;
 
@@ -11,9 +11,6 @@ use std::path::PathBuf;
 use glam::DVec3;
 use pickup_pipeline::run::{Outcome, plan};
 use pickup_pipeline::scenario::{Motion, Obstacle, load};
-use quintic::{ConfigConstraint, Limits, OptimalOptions, Spline, SplineOptions};
-use rand_chacha::ChaCha8Rng;
-use rand_core::{RngCore, SeedableRng};
 
 /// Issue 9's goal for experiment 2 (s): ahead of Drake's 2.307 s.
 const EXP2_GOAL_S: f64 = 2.30;
@@ -143,101 +140,6 @@ fn experiment_3_optimal_is_verified_and_not_slower_than_smooth() {
     assert!(o.verified(), "{:?}", o.verification);
     assert!(a <= b, "{a} vs {b}");
     assert_orientation_held(&o);
-}
-
-/// A disc of radius `r` around `c` in the plane of joints 0 and 1.
-struct Disc {
-    c: [f64; 2],
-    r: f64,
-}
-
-impl ConfigConstraint for Disc {
-    fn dof(&self) -> usize {
-        2
-    }
-
-    fn clearance(&self, q: &[f64]) -> f64 {
-        (q[0] - self.c[0]).hypot(q[1] - self.c[1]) - self.r
-    }
-}
-
-/// Samples per piece of this file's clearance certificate.
-const DISC_SAMPLES: usize = 1000;
-/// Margin asked of the optimiser (rad): above the certificate's bound between samples.
-const DISC_MARGIN: f64 = 2e-3;
-
-/// Clear at every sample by half the largest joint-space step between samples.
-fn disc_clear(s: &Spline, disc: &Disc, vmax: f64) -> bool {
-    s.trajectory().segments().iter().all(|seg| {
-        let dt = seg.duration() / DISC_SAMPLES as f64;
-        let bound = 0.5 * vmax * std::f64::consts::SQRT_2 * dt;
-        (0..=DISC_SAMPLES).all(|k| {
-            let q: Vec<f64> = seg
-                .joints()
-                .iter()
-                .map(|p| p.position(dt * k as f64))
-                .collect();
-            disc.clearance(&q) >= bound
-        })
-    })
-}
-
-fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
-    lo + (hi - lo) * (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-}
-
-#[test]
-fn optimal_is_never_slower_than_smooth_on_a_seeded_set_of_scenes() {
-    let limits = vec![Limits::new(2.0, 1.0).unwrap(); 2];
-    let options = OptimalOptions {
-        clearance_margin: DISC_MARGIN,
-        max_total_iterations: 200,
-        ..OptimalOptions::default()
-    };
-    let mut compared = 0;
-    for seed in 0..6u64 {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let n = 3 + (rng.next_u64() % 3) as usize;
-        let points: Vec<Vec<f64>> = (0..n)
-            .map(|k| {
-                let x = k as f64 / (n - 1) as f64;
-                vec![
-                    x,
-                    0.3 * (std::f64::consts::PI * x).sin() + uniform(&mut rng, -0.05, 0.05),
-                ]
-            })
-            .collect();
-        let disc = Disc {
-            c: [uniform(&mut rng, 0.3, 0.7), uniform(&mut rng, -0.3, -0.15)],
-            r: uniform(&mut rng, 0.05, 0.1),
-        };
-        let smooth = quintic::smooth(&points, &limits, &SplineOptions::default()).unwrap();
-        let mut certify = |s: &Spline| disc_clear(s, &disc, 2.0);
-        let Ok(opt) = quintic::optimal(&points, &limits, &disc, &[], &options, &mut certify) else {
-            continue;
-        };
-        assert!(disc_clear(&opt, &disc, 2.0), "seed {seed}: not clear");
-        assert!(opt.report().limit_ratio <= 1.0);
-        if disc_clear(&smooth, &disc, 2.0) {
-            compared += 1;
-            assert!(
-                opt.total_duration() <= smooth.total_duration(),
-                "seed {seed}: optimal {} vs smooth {}",
-                opt.total_duration(),
-                smooth.total_duration()
-            );
-        }
-        eprintln!(
-            "seed {seed}: {n} points, smooth {:.4} s, optimal {:.4} s ({} knots)",
-            smooth.total_duration(),
-            opt.total_duration(),
-            opt.waypoints().len()
-        );
-    }
-    assert!(
-        compared >= 3,
-        "only {compared} scenes where smooth is clear"
-    );
 }
 
 /// The paper arm written out as a custom chain: its tool orientation is not a linear
