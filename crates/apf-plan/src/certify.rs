@@ -4,10 +4,12 @@
 //! Two tools, used by the planners (every edge they keep) and by callers that verify
 //! motions (the pipeline's trajectory check):
 //!
-//! - [`segment_minimum`]: the minimum of a field along a straight segment by golden-section
-//!   search, with a certified lower bound. It assumes the field is **convex along the
-//!   segment** (true of the signed distance of a convex obstacle: sphere, cylinder, box,
-//!   capsule; not of a [`Union`](crate::Union) of several).
+//! - [`segment_minimum`]: the minimum of a field along a straight segment, with a certified
+//!   lower bound: in closed form where the field has one
+//!   ([`DistanceField::exact_segment_minimum`]), otherwise by golden-section search, which
+//!   assumes the field is **convex along the segment** (true of the signed distance of a
+//!   convex obstacle: sphere, cylinder, box, capsule; not of a [`Union`](crate::Union) of
+//!   several, unless every member has a closed form).
 //! - [`certify_interval`]: interval halving over a parameter interval `[ta, tb]` for any
 //!   clearance function whose change is bounded by `lipschitz * travel(ta, tb)`, where
 //!   `travel` is a caller-given bound on how far the point (or the whole arm) moves between
@@ -72,8 +74,38 @@ impl SegmentMinimum {
 /// obstacle is): then the minimum lies in the final bracket, and since the field is
 /// `L`-Lipschitz ([`DistanceField::lipschitz`]) it is at least the smallest sample minus
 /// `L · bracket length`. For a non-convex field the result is only an upper estimate.
+///
+/// Where the field knows its minimum along the segment in closed form
+/// ([`DistanceField::exact_segment_minimum`]: spheres, the ground, cylinders beside their
+/// side, unions of those), that is the minimum, and the bound is it less
+/// [`EXACT_SLACK`] times `1 + max(|a|, |b|)` for rounding; no search is made (a segment of
+/// zero length is its point's value, by either way).
 #[must_use]
 pub fn segment_minimum(field: &dyn DistanceField, a: DVec3, b: DVec3) -> SegmentMinimum {
+    // A point's minimum is its value, without allowance (the search's answer below).
+    if a != b
+        && let Some((minimum, fraction)) = field.exact_segment_minimum(a, b)
+        && minimum.is_finite()
+        && (0.0..=1.0).contains(&fraction)
+    {
+        return SegmentMinimum {
+            lower_bound: minimum - EXACT_SLACK * (1.0 + a.length().max(b.length())),
+            minimum,
+            fraction,
+            point: a.lerp(b, fraction),
+        };
+    }
+    golden_segment_minimum(field, a, b)
+}
+
+/// Relative rounding allowance of a closed-form segment minimum in [`segment_minimum`]:
+/// its bound is the minimum less `EXACT_SLACK · (1 + max(|a|, |b|))` m. A few operations on
+/// coordinates of size `X` round by a few `1.1e-16 X`; 1e-12 is ten thousand times that, and
+/// more than the golden-section search leaves (`3e-13 · L · length`).
+pub const EXACT_SLACK: f64 = 1e-12;
+
+/// [`segment_minimum`] by golden-section search alone.
+fn golden_segment_minimum(field: &dyn DistanceField, a: DVec3, b: DVec3) -> SegmentMinimum {
     let len = (b - a).length();
     let mut best = (f64::INFINITY, 0.0);
     let mut nan = false;

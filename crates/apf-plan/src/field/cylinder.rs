@@ -2,7 +2,7 @@
 
 use glam::{DVec2, DVec3};
 
-use super::{Aabb, DistanceField, unit_or};
+use super::{Aabb, DistanceField, closest_fraction, unit_or};
 use crate::PlanError;
 use crate::error::{finite_point, positive};
 
@@ -93,6 +93,23 @@ impl DistanceField for Cylinder {
     fn bounds(&self) -> Option<Aabb> {
         let h = DVec3::new(self.radius, self.radius, 0.5 * self.height);
         Some(Aabb::centered(self.center, h))
+    }
+
+    /// A segment beside the side: both ends (so every point, `z` being linear along it)
+    /// within the height, and the segment's horizontal distance to the axis at least the
+    /// radius. There the distance is the horizontal distance to the axis minus the radius,
+    /// least where the segment's horizontal projection is closest to the axis. Other
+    /// segments (over a cap, or through the cylinder) have no answer here.
+    fn exact_segment_minimum(&self, a: DVec3, b: DVec3) -> Option<(f64, f64)> {
+        let half = 0.5 * self.height;
+        let beside = |p: DVec3| (p.z - self.center.z).abs() <= half;
+        if !(beside(a) && beside(b)) {
+            return None;
+        }
+        let flat = |p: DVec3| DVec3::new(p.x, p.y, self.center.z);
+        let s = closest_fraction(flat(a), flat(b), self.center);
+        let rho = (flat(a.lerp(b, s)) - self.center).length();
+        (rho >= self.radius).then_some((rho - self.radius, s))
     }
 }
 

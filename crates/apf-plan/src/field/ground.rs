@@ -43,6 +43,12 @@ impl DistanceField for Ground {
     fn gradient(&self, _p: DVec3) -> DVec3 {
         DVec3::Z
     }
+
+    /// At the lower end (the distance is linear along any segment); `a` on a tie.
+    fn exact_segment_minimum(&self, a: DVec3, b: DVec3) -> Option<(f64, f64)> {
+        let (da, db) = (self.distance(a), self.distance(b));
+        Some(if db < da { (db, 1.0) } else { (da, 0.0) })
+    }
 }
 
 #[cfg(test)]

@@ -97,6 +97,32 @@ pub trait DistanceField {
     fn lipschitz(&self) -> f64 {
         1.0
     }
+
+    /// The exact minimum of [`distance`](Self::distance) along the segment `a`-`b` (m,
+    /// world frame), where the shape has a closed form for it: `(minimum, fraction)`, the
+    /// value (m) and where it is attained (fraction of the way from `a` to `b`, in
+    /// [0, 1]). [`crate::certify::segment_minimum`] takes it instead of its golden-section
+    /// search (62 evaluations of the field).
+    ///
+    /// `None` (the default) where no closed form applies: a shape may answer only part of
+    /// the cases (the [`Cylinder`] answers segments beside its side). An answer must be
+    /// the true minimum up to rounding, or the certificate built on it is unsound.
+    fn exact_segment_minimum(&self, a: DVec3, b: DVec3) -> Option<(f64, f64)> {
+        let _ = (a, b);
+        None
+    }
+}
+
+/// Fraction of the way from `a` to `b` of the point of that segment closest to `p` (0 for
+/// a segment of zero length).
+pub(crate) fn closest_fraction(a: DVec3, b: DVec3, p: DVec3) -> f64 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    if len2 > 0.0 {
+        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
 }
 
 impl<T: DistanceField + ?Sized> DistanceField for &T {
@@ -115,6 +141,9 @@ impl<T: DistanceField + ?Sized> DistanceField for &T {
     fn bounds(&self) -> Option<Aabb> {
         (**self).bounds()
     }
+    fn exact_segment_minimum(&self, a: DVec3, b: DVec3) -> Option<(f64, f64)> {
+        (**self).exact_segment_minimum(a, b)
+    }
 }
 
 impl<T: DistanceField + ?Sized> DistanceField for Box<T> {
@@ -132,6 +161,9 @@ impl<T: DistanceField + ?Sized> DistanceField for Box<T> {
     }
     fn bounds(&self) -> Option<Aabb> {
         (**self).bounds()
+    }
+    fn exact_segment_minimum(&self, a: DVec3, b: DVec3) -> Option<(f64, f64)> {
+        (**self).exact_segment_minimum(a, b)
     }
 }
 

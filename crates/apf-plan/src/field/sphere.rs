@@ -2,7 +2,7 @@
 
 use glam::DVec3;
 
-use super::{Aabb, DistanceField, unit_or};
+use super::{Aabb, DistanceField, closest_fraction, unit_or};
 use crate::PlanError;
 use crate::error::{finite_point, positive};
 
@@ -56,6 +56,13 @@ impl DistanceField for Sphere {
     /// `center ± radius`.
     fn bounds(&self) -> Option<Aabb> {
         Some(Aabb::centered(self.center, DVec3::splat(self.radius)))
+    }
+
+    /// At the segment's point closest to the centre (inside the sphere too: the distance
+    /// grows with the distance to the centre).
+    fn exact_segment_minimum(&self, a: DVec3, b: DVec3) -> Option<(f64, f64)> {
+        let s = closest_fraction(a, b, self.center);
+        Some((self.distance(a.lerp(b, s)), s))
     }
 }
 

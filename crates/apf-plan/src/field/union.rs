@@ -81,6 +81,19 @@ impl DistanceField for Union {
             .fold(0.0, f64::max)
     }
 
+    /// The smallest of the members' exact minima (the union's distance is the smallest of
+    /// theirs), the first member on a tie; `None` unless every member has one.
+    fn exact_segment_minimum(&self, a: DVec3, b: DVec3) -> Option<(f64, f64)> {
+        let mut best: Option<(f64, f64)> = None;
+        for m in &self.members {
+            let (v, s) = m.exact_segment_minimum(a, b)?;
+            if best.is_none_or(|(bv, _)| v < bv) {
+                best = Some((v, s));
+            }
+        }
+        best
+    }
+
     /// The box of the members' boxes; `None` when any member is unbounded.
     fn bounds(&self) -> Option<Aabb> {
         let mut out: Option<Aabb> = None;

@@ -5,10 +5,10 @@
 use std::convert::Infallible;
 
 use apf_plan::certify::{
-    GOLDEN_ITERATIONS, IntervalSpec, MAX_BISECTION_DEPTH, MAX_DEPTH_CAP, Reading, Sample,
-    certify_interval, certify_segment, segment_minimum,
+    EXACT_SLACK, GOLDEN_ITERATIONS, IntervalSpec, MAX_BISECTION_DEPTH, MAX_DEPTH_CAP, Reading,
+    Sample, certify_interval, certify_segment, segment_minimum,
 };
-use apf_plan::{Capsule, Cuboid, Cylinder, DistanceField, Sphere, Union};
+use apf_plan::{Capsule, Cuboid, Cylinder, DistanceField, Ground, Sphere, Union};
 use glam::DVec3;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
@@ -116,14 +116,120 @@ fn segment_minimum_bound_is_never_above_the_dense_minimum_and_is_tight() {
 #[test]
 fn segment_minimum_is_exact_for_a_sphere() {
     let sphere = Sphere::new(DVec3::new(0.5, 0.3, 0.0), 0.1).unwrap();
-    let m = segment_minimum(&sphere, DVec3::ZERO, DVec3::new(1.0, 0.0, 0.0));
+    let (a, b) = (DVec3::ZERO, DVec3::new(1.0, 0.0, 0.0));
+    let m = segment_minimum(&sphere, a, b);
     // The closest point is (0.5, 0, 0), 0.3 from the centre: 0.2 from the surface.
+    assert!((m.minimum - 0.2).abs() < 1e-15, "{}", m.minimum);
+    assert!((m.point - DVec3::new(0.5, 0.0, 0.0)).length() < 1e-15);
+    // The closed form's bound: the minimum less the rounding allowance.
     assert!(m.lower_bound <= 0.2);
-    assert!(0.2 - m.lower_bound < 1e-9, "{}", m.lower_bound);
-    assert!((m.point - DVec3::new(0.5, 0.0, 0.0)).length() < 1e-6);
-    // The final bracket is 0.618^GOLDEN_ITERATIONS of the length.
+    assert!(m.minimum - m.lower_bound <= EXACT_SLACK * (1.0 + b.length()) * 1.001);
+    // The golden-section search alone: within its final bracket, 0.618^GOLDEN_ITERATIONS
+    // of the length.
+    let g = segment_minimum(&GoldenOnly(&sphere), a, b);
+    assert!(
+        g.lower_bound <= 0.2 && 0.2 - g.lower_bound < 1e-9,
+        "{}",
+        g.lower_bound
+    );
     let bracket = (0.5 * (5f64.sqrt() - 1.0)).powi(GOLDEN_ITERATIONS as i32);
-    assert!(m.minimum - m.lower_bound <= 1.001 * bracket);
+    assert!(g.minimum - g.lower_bound <= 1.001 * bracket);
+}
+
+/// A field seen only through its distance: [`segment_minimum`] of it is the golden-section
+/// search, the independent reference of the closed forms.
+struct GoldenOnly<'a>(&'a dyn DistanceField);
+
+impl DistanceField for GoldenOnly<'_> {
+    fn distance(&self, p: DVec3) -> f64 {
+        self.0.distance(p)
+    }
+    fn lipschitz(&self) -> f64 {
+        self.0.lipschitz()
+    }
+}
+
+/// A field with a closed-form segment minimum, and a segment: spheres, the ground,
+/// cylinders (half of them tall poles with the segment inside their height, so that the
+/// closed form applies), unions of spheres and cylinders.
+fn exact_case(rng: &mut ChaCha8Rng) -> (Box<dyn DistanceField>, DVec3, DVec3) {
+    let r = 0.02 + 0.3 * unit(rng);
+    let (a, b) = (point(rng), point(rng));
+    let field: Box<dyn DistanceField> = match rng.next_u64() % 5 {
+        0 => Box::new(Sphere::new(point(rng), r).unwrap()),
+        1 => Box::new(Ground::new(2.0 * unit(rng) - 1.0).unwrap()),
+        2 => Box::new(Cylinder::new(point(rng), r, 0.05 + unit(rng)).unwrap()),
+        3 => {
+            let c = point(rng);
+            Box::new(Cylinder::new(DVec3::new(c.x, c.y, 0.0), r, 2.5).unwrap())
+        }
+        _ => Box::new(
+            Union::new(vec![
+                Box::new(Sphere::new(point(rng), r).unwrap()),
+                Box::new(Cylinder::new(point(rng), r, 2.5).unwrap()),
+            ])
+            .unwrap(),
+        ),
+    };
+    (field, a, b)
+}
+
+#[test]
+fn closed_form_minima_agree_with_the_golden_search_and_dense_sampling() {
+    let mut rng = ChaCha8Rng::seed_from_u64(23);
+    let mut answered = 0;
+    for case in 0..CASES {
+        let (field, a, b) = exact_case(&mut rng);
+        let Some((value, s)) = field.exact_segment_minimum(a, b) else {
+            continue;
+        };
+        answered += 1;
+        assert!((0.0..=1.0).contains(&s), "case {case}: fraction {s}");
+        // It is the field's value where it says.
+        assert!(
+            (field.distance(a.lerp(b, s)) - value).abs() <= ROUNDING,
+            "case {case}"
+        );
+        // No sample is below it, and the golden-section search's certified bound is not
+        // above it.
+        let dense = dense_minimum(field.as_ref(), a, b);
+        assert!(
+            value <= dense + ROUNDING,
+            "case {case}: {value} above {dense}"
+        );
+        let golden = segment_minimum(&GoldenOnly(field.as_ref()), a, b);
+        assert!(
+            value >= golden.lower_bound - ROUNDING,
+            "case {case}: {value} below the golden bound {}",
+            golden.lower_bound
+        );
+        // And `segment_minimum` uses it.
+        let m = segment_minimum(field.as_ref(), a, b);
+        assert!(
+            same(m.minimum, value) && m.lower_bound <= value,
+            "case {case}"
+        );
+    }
+    assert!(answered >= CASES / 2, "only {answered} closed-form answers");
+}
+
+#[test]
+fn a_cylinder_answers_only_beside_its_side() {
+    let pole = Cylinder::new(DVec3::new(0.0, 0.0, 1.0), 0.1, 2.0).unwrap();
+    // Beside: 0.5 from the axis at the middle, within the height.
+    let beside = pole.exact_segment_minimum(DVec3::new(-1.0, 0.5, 0.5), DVec3::new(1.0, 0.5, 1.5));
+    let (value, s) = beside.unwrap();
+    assert!(
+        (value - 0.4).abs() < 1e-15 && (s - 0.5).abs() < 1e-15,
+        "{value} {s}"
+    );
+    // Over the top cap, and through the pole: the search answers.
+    let over = pole.exact_segment_minimum(DVec3::new(-1.0, 0.0, 2.5), DVec3::new(1.0, 0.0, 1.5));
+    assert!(over.is_none());
+    let through = pole.exact_segment_minimum(DVec3::new(-1.0, 0.0, 1.0), DVec3::new(1.0, 0.0, 1.0));
+    assert!(through.is_none());
+    let m = segment_minimum(&pole, DVec3::new(-1.0, 0.0, 1.0), DVec3::new(1.0, 0.0, 1.0));
+    assert!(m.minimum <= -0.1 + 1e-9, "{}", m.minimum);
 }
 
 #[test]
