@@ -47,15 +47,16 @@ pub const MAX_DEPTH_CAP: u32 = 24;
 /// The minimum of a field along a segment, from [`segment_minimum`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SegmentMinimum {
-    /// Certified lower bound of the field along the whole segment, m: the smallest value
-    /// sampled minus `L · bracket · length` (convex fields only); `-inf` when a sample was
-    /// NaN.
+    /// Certified lower bound of the field along the whole segment, m: a closed-form minimum
+    /// less [`EXACT_SLACK`] `· (1 + max(|a|, |b|))`, or the smallest value sampled minus
+    /// `L · bracket · length` (convex fields only); `-inf` when a sample was NaN.
     pub lower_bound: f64,
-    /// The smallest value sampled, m (NaN when a sample was NaN).
+    /// The closed-form minimum, or the smallest value sampled, m (NaN when a sample was
+    /// NaN).
     pub minimum: f64,
-    /// Where it was sampled: fraction of the way from `a` to `b`, in [0, 1].
+    /// Where it is attained or was sampled: fraction of the way from `a` to `b`, in [0, 1].
     pub fraction: f64,
-    /// Where it was sampled, m.
+    /// Where it is attained or was sampled, m.
     pub point: DVec3,
 }
 
@@ -67,8 +68,9 @@ impl SegmentMinimum {
     }
 }
 
-/// The minimum of `field` along the segment `a`-`b` (m), by golden-section search
-/// ([`GOLDEN_ITERATIONS`] shrinkings), with a certified lower bound.
+/// The minimum of `field` along the segment `a`-`b` (m), with a certified lower bound: in
+/// closed form where the field has one (below), otherwise by golden-section search
+/// ([`GOLDEN_ITERATIONS`] shrinkings).
 ///
 /// Assumes `field` is convex along the segment (the signed distance of one convex
 /// obstacle is): then the minimum lies in the final bracket, and since the field is

@@ -56,7 +56,8 @@ pub struct SegmentNearest {
     pub index: usize,
     /// Its minimum along the segment, with the certified lower bound; since every other
     /// obstacle's lower bound is at least this one's, `minimum.lower_bound` bounds the
-    /// whole set along the segment (convex fields, as for [`segment_minimum`]).
+    /// whole set along the segment (closed forms, or convex fields, as for
+    /// [`segment_minimum`]).
     pub minimum: SegmentMinimum,
 }
 
@@ -332,10 +333,10 @@ impl<'a> ObstacleSet<'a> {
     }
 
     /// The obstacle whose minimum along the segment `a`-`b` (m) has the smallest certified
-    /// lower bound ([`segment_minimum`]: golden section, convex fields), ties to the lowest
-    /// index; `None` without obstacles. For whole-arm clearance: the nearest obstacle to a
-    /// link. Obstacles whose box is farther from the segment's box than the best bound are
-    /// not evaluated; the result equals the linear scan's.
+    /// lower bound ([`segment_minimum`]: closed form, or golden section for convex fields),
+    /// ties to the lowest index; `None` without obstacles. For whole-arm clearance: the
+    /// nearest obstacle to a link. Obstacles whose box is farther from the segment's box
+    /// than the best bound are not evaluated; the result equals the linear scan's.
     #[must_use]
     pub fn segment_minimum(&self, a: DVec3, b: DVec3) -> Option<SegmentNearest> {
         // The search keeps the best one's minimum beside its bound, so no lookup (and no

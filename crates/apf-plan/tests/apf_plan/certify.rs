@@ -149,29 +149,39 @@ impl DistanceField for GoldenOnly<'_> {
     }
 }
 
-/// A field with a closed-form segment minimum, and a segment: spheres, the ground,
-/// cylinders (half of them tall poles with the segment inside their height, so that the
-/// closed form applies), unions of spheres and cylinders.
-fn exact_case(rng: &mut ChaCha8Rng) -> (Box<dyn DistanceField>, DVec3, DVec3) {
+/// A field with a closed-form segment minimum, a segment, and whether the field is convex
+/// (the golden-section search's bound holds): spheres, the ground, cylinders (half of them
+/// tall poles with the segment inside their height, so that the closed form applies),
+/// unions of a sphere and a cylinder (not convex).
+fn exact_case(rng: &mut ChaCha8Rng) -> (Box<dyn DistanceField>, DVec3, DVec3, bool) {
     let r = 0.02 + 0.3 * unit(rng);
     let (a, b) = (point(rng), point(rng));
-    let field: Box<dyn DistanceField> = match rng.next_u64() % 5 {
-        0 => Box::new(Sphere::new(point(rng), r).unwrap()),
-        1 => Box::new(Ground::new(2.0 * unit(rng) - 1.0).unwrap()),
-        2 => Box::new(Cylinder::new(point(rng), r, 0.05 + unit(rng)).unwrap()),
+    let (field, convex): (Box<dyn DistanceField>, bool) = match rng.next_u64() % 5 {
+        0 => (Box::new(Sphere::new(point(rng), r).unwrap()), true),
+        1 => (Box::new(Ground::new(2.0 * unit(rng) - 1.0).unwrap()), true),
+        2 => (
+            Box::new(Cylinder::new(point(rng), r, 0.05 + unit(rng)).unwrap()),
+            true,
+        ),
         3 => {
             let c = point(rng);
-            Box::new(Cylinder::new(DVec3::new(c.x, c.y, 0.0), r, 2.5).unwrap())
+            (
+                Box::new(Cylinder::new(DVec3::new(c.x, c.y, 0.0), r, 2.5).unwrap()),
+                true,
+            )
         }
-        _ => Box::new(
-            Union::new(vec![
-                Box::new(Sphere::new(point(rng), r).unwrap()),
-                Box::new(Cylinder::new(point(rng), r, 2.5).unwrap()),
-            ])
-            .unwrap(),
+        _ => (
+            Box::new(
+                Union::new(vec![
+                    Box::new(Sphere::new(point(rng), r).unwrap()),
+                    Box::new(Cylinder::new(point(rng), r, 2.5).unwrap()),
+                ])
+                .unwrap(),
+            ),
+            false,
         ),
     };
-    (field, a, b)
+    (field, a, b, convex)
 }
 
 #[test]
@@ -179,7 +189,7 @@ fn closed_form_minima_agree_with_the_golden_search_and_dense_sampling() {
     let mut rng = ChaCha8Rng::seed_from_u64(23);
     let mut answered = 0;
     for case in 0..CASES {
-        let (field, a, b) = exact_case(&mut rng);
+        let (field, a, b, convex) = exact_case(&mut rng);
         let Some((value, s)) = field.exact_segment_minimum(a, b) else {
             continue;
         };
@@ -190,19 +200,27 @@ fn closed_form_minima_agree_with_the_golden_search_and_dense_sampling() {
             (field.distance(a.lerp(b, s)) - value).abs() <= ROUNDING,
             "case {case}"
         );
-        // No sample is below it, and the golden-section search's certified bound is not
-        // above it.
+        // No sample is below it, and it is not above the dense scan's own bound on the
+        // true minimum (1-Lipschitz fields: within half a sample spacing of a sample).
         let dense = dense_minimum(field.as_ref(), a, b);
+        let len = (b - a).length();
         assert!(
             value <= dense + ROUNDING,
             "case {case}: {value} above {dense}"
         );
-        let golden = segment_minimum(&GoldenOnly(field.as_ref()), a, b);
         assert!(
-            value >= golden.lower_bound - ROUNDING,
-            "case {case}: {value} below the golden bound {}",
-            golden.lower_bound
+            value >= dense - len / DENSE as f64 - ROUNDING,
+            "case {case}: {value} far below {dense}"
         );
+        // For a convex field the golden-section search's certified bound is not above it.
+        if convex {
+            let golden = segment_minimum(&GoldenOnly(field.as_ref()), a, b);
+            assert!(
+                value >= golden.lower_bound - ROUNDING,
+                "case {case}: {value} below the golden bound {}",
+                golden.lower_bound
+            );
+        }
         // And `segment_minimum` uses it.
         let m = segment_minimum(field.as_ref(), a, b);
         assert!(
@@ -211,6 +229,59 @@ fn closed_form_minima_agree_with_the_golden_search_and_dense_sampling() {
         );
     }
     assert!(answered >= CASES / 2, "only {answered} closed-form answers");
+}
+
+/// The edge cases of the closed forms, against values worked out by hand.
+#[test]
+fn closed_forms_at_their_edges() {
+    let pole = Cylinder::new(DVec3::new(0.0, 0.0, 1.0), 0.1, 2.0).unwrap();
+    let close = |got: Option<(f64, f64)>, value: f64, s: f64| {
+        let (v, f) = got.expect("an answer");
+        assert!(
+            (v - value).abs() < 1e-15 && (f - s).abs() < 1e-15,
+            "{v} at {f}"
+        );
+    };
+    // A vertical segment beside the pole: the same distance all along, the first end.
+    close(
+        pole.exact_segment_minimum(DVec3::new(0.5, 0.0, 0.2), DVec3::new(0.5, 0.0, 1.8)),
+        0.4,
+        0.0,
+    );
+    // Along the top rim's height exactly, and touching the side.
+    close(
+        pole.exact_segment_minimum(DVec3::new(-1.0, 0.3, 2.0), DVec3::new(1.0, 0.3, 2.0)),
+        0.2,
+        0.5,
+    );
+    close(
+        pole.exact_segment_minimum(DVec3::new(0.1, -1.0, 1.0), DVec3::new(0.1, 1.0, 1.0)),
+        0.0,
+        0.5,
+    );
+    // The ground at the far end, and a tie at the first.
+    let ground = Ground::new(0.25).unwrap();
+    close(
+        ground.exact_segment_minimum(DVec3::new(0.0, 0.0, 1.0), DVec3::new(1.0, 0.0, 0.5)),
+        0.25,
+        1.0,
+    );
+    close(
+        ground.exact_segment_minimum(DVec3::new(0.0, 0.0, 1.0), DVec3::new(1.0, 0.0, 1.0)),
+        0.75,
+        0.0,
+    );
+    // A sphere from a segment ending short of the closest approach: the near end.
+    let sphere = Sphere::new(DVec3::new(2.0, 1.0, 0.0), 0.5).unwrap();
+    close(
+        sphere.exact_segment_minimum(DVec3::ZERO, DVec3::new(1.0, 0.0, 0.0)),
+        2f64.sqrt() - 0.5,
+        1.0,
+    );
+    // A segment of zero length: the point's value, without allowance.
+    let p = DVec3::new(0.5, 0.0, 1.0);
+    let m = segment_minimum(&pole, p, p);
+    assert!(same(m.lower_bound, pole.distance(p)) && same(m.minimum, pole.distance(p)));
 }
 
 #[test]
