@@ -35,7 +35,7 @@ pub fn scan_scene(n: usize, start: DVec3, goal: DVec3, seed: u64) -> Vec<Box<dyn
             break;
         }
         let c = DVec3::new(unit(), unit(), unit()) * (2.0 * half) - DVec3::splat(half);
-        let field: Box<dyn DistanceField> = if out.len() % 2 == 0 {
+        let field: Box<dyn DistanceField> = if out.len().is_multiple_of(2) {
             Box::new(Sphere::new(c, 0.01 + 0.02 * unit()).expect("valid sphere"))
         } else {
             Box::new(Cylinder::new(c, 0.01, 0.2).expect("valid pole"))

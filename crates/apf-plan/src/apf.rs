@@ -689,15 +689,14 @@ impl Planner for Apf {
             if steps >= o.max_steps {
                 break Status::StepBudgetSpent { goal_distance };
             }
-            if let Some((core, radius)) = escaping {
-                if lm.leave_when_clear
-                    && out_of_trap(p, goal, core, radius + 0.5 * o.influence_distance)
-                {
-                    target = goal;
-                    escaping = None;
-                    history.clear();
-                    history.push_back(p);
-                }
+            if let Some((core, radius)) = escaping
+                && lm.leave_when_clear
+                && out_of_trap(p, goal, core, radius + 0.5 * o.influence_distance)
+            {
+                target = goal;
+                escaping = None;
+                history.clear();
+                history.push_back(p);
             }
             let to_target = (target - p).length();
             let trap: (Trap, Option<usize>);

@@ -71,11 +71,11 @@ pub fn run(config: &GaConfig, oracle: &dyn DurationOracle) -> Result<Outcome, Ga
     history.push(ga.stats());
     let mut termination = Termination::GenerationLimit;
     for _ in 0..config.generations {
-        if let Some(budget) = config.oracle_budget {
-            if ga.oracle_calls() + ga.calls_per_generation() > budget {
-                termination = Termination::OracleBudget;
-                break;
-            }
+        if let Some(budget) = config.oracle_budget
+            && ga.oracle_calls() + ga.calls_per_generation() > budget
+        {
+            termination = Termination::OracleBudget;
+            break;
         }
         history.push(ga.step()?);
     }

@@ -575,10 +575,10 @@ fn indexed_closest(
     }
     let mut best: Option<(f64, usize, Option<usize>)> = None;
     for (i, w) in points.windows(2).enumerate() {
-        if let Some(n) = index.capsule_minimum(w[0], w[1], inflate) {
-            if best.is_none_or(|b| n.minimum.lower_bound < b.0) {
-                best = Some((n.minimum.lower_bound, n.index, Some(i)));
-            }
+        if let Some(n) = index.capsule_minimum(w[0], w[1], inflate)
+            && best.is_none_or(|b| n.minimum.lower_bound < b.0)
+        {
+            best = Some((n.minimum.lower_bound, n.index, Some(i)));
         }
     }
     best

@@ -479,10 +479,10 @@ fn plan_failed(scenario: &Scenario, e: &PipelineError, out: Option<&Path>, json:
                 serde_json::to_string_pretty(&data).map_err(|e| Failure::failed(e.to_string()))?;
             emit(&(text + "\n"))?;
         }
-        if let Some(dir) = out {
-            if let Some(written) = report::write_failed(scenario, e, dir)? {
-                note_written(&written);
-            }
+        if let Some(dir) = out
+            && let Some(written) = report::write_failed(scenario, e, dir)?
+        {
+            note_written(&written);
         }
         Ok(())
     })();

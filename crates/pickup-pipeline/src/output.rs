@@ -194,10 +194,10 @@ fn write_set_with(
         // Refuse before touching anything when a name of the set is not a file.
         for name in &names {
             let path = target.join(name);
-            if let Ok(m) = std::fs::symlink_metadata(&path) {
-                if m.is_dir() {
-                    return Err(OutputError::NameTaken { path });
-                }
+            if let Ok(m) = std::fs::symlink_metadata(&path)
+                && m.is_dir()
+            {
+                return Err(OutputError::NameTaken { path });
             }
         }
     } else {

@@ -1535,16 +1535,16 @@ fn ga_plot(o: &Outcome) -> Result<String, PlotError> {
         Series::line(format!("{method}: best total"), convergence.clone()).colored(PALETTE[0]),
     ];
     let total = o.timing.total();
-    if let Some(&(_, ga_end)) = convergence.last() {
-        if o.scenario.timing.refine {
-            series.push(
-                Series::line(
-                    format!("refine down the grid: {}", display::time(total)),
-                    vec![(last, ga_end), (refine_at, ga_end), (refine_at, total)],
-                )
-                .colored(PALETTE[3]),
-            );
-        }
+    if let Some(&(_, ga_end)) = convergence.last()
+        && o.scenario.timing.refine
+    {
+        series.push(
+            Series::line(
+                format!("refine down the grid: {}", display::time(total)),
+                vec![(last, ga_end), (refine_at, ga_end), (refine_at, total)],
+            )
+            .colored(PALETTE[3]),
+        );
     }
     let exact = o.timing.exact_total();
     series.push(

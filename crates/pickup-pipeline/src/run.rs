@@ -187,13 +187,13 @@ pub fn geometry_problems(scenario: &Scenario) -> Vec<Diagnostic> {
                 ));
             }
         }
-        if let Some(Ok(robot)) = &robot {
-            if let Err(e) = robot.path_ik(&[p], scenario.task.tool) {
-                out.push(scenario.diagnostic(
-                    key,
-                    format!("{} is not reachable: {}", fmt_point(scenario, p), e.source),
-                ));
-            }
+        if let Some(Ok(robot)) = &robot
+            && let Err(e) = robot.path_ik(&[p], scenario.task.tool)
+        {
+            out.push(scenario.diagnostic(
+                key,
+                format!("{} is not reachable: {}", fmt_point(scenario, p), e.source),
+            ));
         }
     }
     if let Some(Err(e)) = robot {
@@ -1355,10 +1355,10 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
                 free,
                 false,
             );
-            if let Ok(a) = attempt {
-                if a.verified() {
-                    return Ok(finish(a, PlannerUsed::JointLine));
-                }
+            if let Ok(a) = attempt
+                && a.verified()
+            {
+                return Ok(finish(a, PlannerUsed::JointLine));
             }
         }
     }
@@ -1460,14 +1460,12 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
             Some(_) => collided && tool_space_ran,
             None => collided || ik_failed,
         };
-    if joint_route {
-        if let Ok(Some(a)) =
+    if joint_route
+        && let Ok(Some(a)) =
             plan_joint_route(scenario, &robot, spec, &model, tolerance, &clock_fired)
-        {
-            if a.verified() {
-                return Ok(finish(a, PlannerUsed::JointSpace));
-            }
-        }
+        && a.verified()
+    {
+        return Ok(finish(a, PlannerUsed::JointSpace));
     }
     match first {
         Some(result) => result.map(|a| finish(a, PlannerUsed::ToolPoint(scenario.planner.method))),

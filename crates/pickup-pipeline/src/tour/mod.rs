@@ -332,15 +332,15 @@ fn place(
         let check = model
             .check(&q)
             .map_err(|e| format!("{what} {}: {e}", f.point(p)))?;
-        if let Some((shortfall, r)) = check.worst(s.planner.clearance) {
-            if shortfall < 0.0 {
-                return Err(format!(
-                    "{what} {} collides: {} ({} short of the required clearance)",
-                    f.point(p),
-                    r.contact.describe(),
-                    f.length(-shortfall)
-                ));
-            }
+        if let Some((shortfall, r)) = check.worst(s.planner.clearance)
+            && shortfall < 0.0
+        {
+            return Err(format!(
+                "{what} {} collides: {} ({} short of the required clearance)",
+                f.point(p),
+                r.contact.describe(),
+                f.length(-shortfall)
+            ));
         }
         qs.push(q);
     }

@@ -152,7 +152,7 @@ fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
 /// Seeded scenes that block the links (poles, boxes, spheres at the elbow's height), with the
 /// ground at z = 0 and 1.5 cm links.
 fn property_scene(rng: &mut ChaCha8Rng, k: usize) -> Scenario {
-    let side = if k % 2 == 0 { 1.0 } else { -1.0 };
+    let side = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
     let end = |rng: &mut ChaCha8Rng, sign: f64| {
         let az = sign * uniform(rng, 20.0, 40.0).to_radians();
         let rho = uniform(rng, 32.0, 42.0);

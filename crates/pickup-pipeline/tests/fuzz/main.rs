@@ -232,10 +232,10 @@ fn library_case(text: &str, name: &str, fig: &mut Figures) -> Verdict {
                 }
                 Err(e) => problems.push(format!("trajectory.csv: {e}")),
             }
-            if fig.cases % BINARY_EVERY == 0 {
-                if let Err(e) = report::plots(o) {
-                    problems.push(format!("plots: {e}"));
-                }
+            if fig.cases.is_multiple_of(BINARY_EVERY)
+                && let Err(e) = report::plots(o)
+            {
+                problems.push(format!("plots: {e}"));
             }
             i32::from(!o.verified())
         }
@@ -439,10 +439,10 @@ fn fuzz(seed: u64, cases: u64, deadline: Option<Duration>) -> Figures {
             fig.findings
                 .push(format!("{name}: the library took {took:?}"));
         }
-        if let Some(v) = verdict {
-            if case % BINARY_EVERY == 0 {
-                binary_case(&text, &name, &dir, v, &mut fig);
-            }
+        if let Some(v) = verdict
+            && case % BINARY_EVERY == 0
+        {
+            binary_case(&text, &name, &dir, v, &mut fig);
         }
         if let Some(first) = fig.findings.get_mut(before) {
             first.push_str(&format!(

@@ -219,18 +219,18 @@ pub(crate) fn mutate(rng: &mut ChaCha8Rng, lines: &mut Vec<String>) -> Kind {
                 .collect();
             if let Some(&i) = with_arrays.get(below(rng, with_arrays.len())) {
                 let line = &mut lines[i];
-                if let (Some(open), Some(close)) = (line.find('['), line.find(']')) {
-                    if open < close {
-                        if kind == Kind::ShortenArray {
-                            let inner = &line[open + 1..close];
-                            let cut = inner.rfind(',').map_or(0, |c| c);
-                            let kept = inner[..cut].to_string();
-                            line.replace_range(open + 1..close, &kept);
-                        } else {
-                            let extra = [", 7", ", 0", ", -1e308", ", nan", ", 1, 2, 3, 4, 5, 6"]
-                                [below(rng, 5)];
-                            line.insert_str(close, extra);
-                        }
+                if let (Some(open), Some(close)) = (line.find('['), line.find(']'))
+                    && open < close
+                {
+                    if kind == Kind::ShortenArray {
+                        let inner = &line[open + 1..close];
+                        let cut = inner.rfind(',').map_or(0, |c| c);
+                        let kept = inner[..cut].to_string();
+                        line.replace_range(open + 1..close, &kept);
+                    } else {
+                        let extra = [", 7", ", 0", ", -1e308", ", nan", ", 1, 2, 3, 4, 5, 6"]
+                            [below(rng, 5)];
+                        line.insert_str(close, extra);
                     }
                 }
             }
