@@ -584,6 +584,11 @@ fn indexed_closest(
     best
 }
 
+/// Distance from `p` to the segment `a`-`b` (m).
+pub(crate) fn point_segment_distance(p: DVec3, a: DVec3, b: DVec3) -> f64 {
+    (p - (a + (b - a) * apf_plan::field::closest_fraction(a, b, p))).length()
+}
+
 /// Distance between the segments `p0`-`p1` and `q0`-`q1` (m): the closest pair of points,
 /// by the clamped closed form (Ericson, *Real-Time Collision Detection*, 5.1.9).
 #[must_use]

@@ -28,7 +28,7 @@ use glam::DVec3;
 use quintic::spline::GRADIENT_STEP;
 use quintic::{ConfigConstraint, LinearCoupling, QuinticError};
 
-use crate::arm::{ArmModel, Contact};
+use crate::arm::{ArmModel, Contact, point_segment_distance};
 use crate::robot::Robot;
 use crate::scenario::ToolSpec;
 
@@ -84,16 +84,7 @@ fn polyline_distance(p: DVec3, path: &[DVec3]) -> f64 {
         return (p - *only).length();
     }
     path.windows(2)
-        .map(|w| {
-            let d = w[1] - w[0];
-            let len2 = d.length_squared();
-            let s = if len2 > 0.0 {
-                ((p - w[0]).dot(d) / len2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            (p - (w[0] + d * s)).length()
-        })
+        .map(|w| point_segment_distance(p, w[0], w[1]))
         .fold(f64::INFINITY, f64::min)
 }
 

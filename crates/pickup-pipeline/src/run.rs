@@ -12,7 +12,9 @@ use glam::DVec3;
 use quintic::Trajectory;
 
 use crate::Diagnostic;
-use crate::arm::{ArmError, ArmModel, Contact, Ground, ToolSpaceArm, piece_name};
+use crate::arm::{
+    ArmError, ArmModel, Contact, Ground, ToolSpaceArm, piece_name, point_segment_distance,
+};
 use crate::clearance_oracle::{ArmClearance, tool_couplings};
 use crate::joint_plan::{ArmSpace, plan_joint_space};
 use crate::robot::Robot;
@@ -404,18 +406,6 @@ pub const MAX_PATH_POINTS: usize = 4096;
 /// Samples of the joint-space line per segment at which insertion measures how far the
 /// tool strays (rest-to-rest segments follow that line exactly).
 pub const INSERTION_SAMPLES: usize = 16;
-
-/// Distance from `p` to the segment `a`-`b` (m).
-fn point_segment_distance(p: DVec3, a: DVec3, b: DVec3) -> f64 {
-    let d = b - a;
-    let len2 = d.length_squared();
-    let s = if len2 > 0.0 {
-        ((p - a).dot(d) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + d * s)).length()
-}
 
 /// Largest distance (m) of the executed tool path from the planned path: at every sample
 /// of `trajectory` at `rate_hz` (segment ends included), the tool point (FK) against the

@@ -2,7 +2,7 @@
 
 use glam::DVec3;
 
-use super::{Aabb, DistanceField, unit_or};
+use super::{Aabb, DistanceField, closest_fraction, unit_or};
 use crate::PlanError;
 use crate::error::{finite_point, positive};
 
@@ -48,14 +48,7 @@ impl Capsule {
 
     /// Vector from the nearest axis point to `p`.
     fn offset(&self, p: DVec3) -> DVec3 {
-        let ab = self.b - self.a;
-        let len2 = ab.length_squared();
-        let t = if len2 > 0.0 {
-            ((p - self.a).dot(ab) / len2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        p - (self.a + ab * t)
+        p - (self.a + (self.b - self.a) * closest_fraction(self.a, self.b, p))
     }
 }
 

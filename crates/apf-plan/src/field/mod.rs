@@ -113,9 +113,10 @@ pub trait DistanceField {
     }
 }
 
-/// Fraction of the way from `a` to `b` of the point of that segment closest to `p` (0 for
-/// a segment of zero length).
-pub(crate) fn closest_fraction(a: DVec3, b: DVec3, p: DVec3) -> f64 {
+/// Fraction of the way from `a` to `b` (m) of the point of that segment closest to `p` (0
+/// for a segment of zero length): the projection onto the line, clamped to [0, 1].
+#[must_use]
+pub fn closest_fraction(a: DVec3, b: DVec3, p: DVec3) -> f64 {
     let ab = b - a;
     let len2 = ab.length_squared();
     if len2 > 0.0 {
