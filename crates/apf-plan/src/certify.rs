@@ -78,8 +78,8 @@ impl SegmentMinimum {
 /// `L · bracket length`. For a non-convex field the result is only an upper estimate.
 ///
 /// Where the field knows its minimum along the segment in closed form
-/// ([`DistanceField::exact_segment_minimum`]: spheres, the ground, cylinders beside their
-/// side, unions of those), that is the minimum, and the bound is it less
+/// ([`DistanceField::exact_segment_minimum`]: spheres, the ground, boxes, capsules off
+/// parallel, cylinders beside their side, unions of those), that is the minimum, and the bound is it less
 /// [`EXACT_SLACK`] times `1 + max(|a|, |b|)` for rounding; no search is made (a segment of
 /// zero length is its point's value, by either way).
 #[must_use]

@@ -328,7 +328,8 @@ impl<'a> ArmModel<'a> {
     /// Smallest clearance of the arm (polyline `points`) to any obstacle, minus the link
     /// radius (m); `None` without obstacles.
     ///
-    /// Each piece-obstacle pair is minimised exactly by golden section (convex fields). A
+    /// Each piece-obstacle pair is minimised exactly ([`segment_minimum`]: a closed form, or
+    /// golden section for convex fields). A
     /// pair whose lower bound from the distances at its ends and middle (Lipschitz and
     /// convexity, see `piece_lower_bound`) cannot beat the best so far is skipped; pairs are
     /// visited nearest bound first.

@@ -6,6 +6,12 @@ use super::{Aabb, DistanceField, closest_fraction, unit_or};
 use crate::PlanError;
 use crate::error::{finite_point, positive};
 
+/// Smallest `sin²` of the angle between a query segment and the axis for which
+/// [`Capsule::exact_segment_minimum`] solves for the two lines' closest pair. Below it the
+/// 2×2 system loses about `-log10(sin²)` digits: near-parallel segments go to the
+/// golden-section search instead (`1e-4` is an angle of 0.57°).
+pub const CAPSULE_MIN_SIN2: f64 = 1e-4;
+
 /// A solid capsule around the segment `a`-`b`, world frame, metres. `a == b` is a sphere.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Capsule {
@@ -72,6 +78,44 @@ impl DistanceField for Capsule {
     /// The axis segment's box grown by the radius.
     fn bounds(&self) -> Option<Aabb> {
         Some(Aabb::around_segment(self.a, self.b).inflated(self.radius))
+    }
+
+    /// The distance between the two segments less the radius. `|P(s) - Q(t)|` over the
+    /// unit square of the two fractions is convex, so its minimum is the lines' closest
+    /// pair when that lies inside the square, and otherwise on an edge of it, where one
+    /// end is fixed and the other segment's best point is a clamped projection. The
+    /// candidates are the closest pair (clamped) and the four end projections; the field
+    /// is evaluated at each and the least wins (every candidate is a real point, so the
+    /// answer is never below the true minimum, and one of them is the minimiser).
+    /// Segments closer to parallel than [`CAPSULE_MIN_SIN2`] are left to the search
+    /// (`None`): there the closest pair is ill-conditioned.
+    fn exact_segment_minimum(&self, a: DVec3, b: DVec3) -> Option<(f64, f64)> {
+        let d1 = b - a;
+        let d2 = self.b - self.a;
+        let (l1, l2) = (d1.length_squared(), d2.length_squared());
+        let mut candidates = [0.0, 1.0, 0.0, 0.0, 0.0];
+        let mut count = 2;
+        if l1 > 0.0 {
+            candidates[count] = closest_fraction(a, b, self.a);
+            candidates[count + 1] = closest_fraction(a, b, self.b);
+            count += 2;
+        }
+        if l2 > 0.0 && l1 > 0.0 {
+            let c = d1.dot(d2);
+            let denom = l1 * l2 - c * c;
+            if denom <= CAPSULE_MIN_SIN2 * l1 * l2 {
+                return None;
+            }
+            let r = a - self.a;
+            let (e, f) = (d1.dot(r), d2.dot(r));
+            // Stationary point of |r + s d1 - t d2|²: l1 s - c t = -e, c s - l2 t = -f.
+            candidates[count] = ((c * f - l2 * e) / denom).clamp(0.0, 1.0);
+            count += 1;
+        }
+        candidates[..count]
+            .iter()
+            .map(|&s| (self.distance(a.lerp(b, s)), s))
+            .min_by(|x, y| x.0.total_cmp(&y.0))
     }
 }
 

@@ -20,7 +20,7 @@ mod sphere;
 mod union;
 
 pub use aabb::Aabb;
-pub use capsule::Capsule;
+pub use capsule::{CAPSULE_MIN_SIN2, Capsule};
 pub use cuboid::Cuboid;
 pub use cylinder::Cylinder;
 pub use ground::Ground;
@@ -105,8 +105,9 @@ pub trait DistanceField {
     /// search (62 evaluations of the field).
     ///
     /// `None` (the default) where no closed form applies: a shape may answer only part of
-    /// the cases (the [`Cylinder`] answers segments beside its side). An answer must be
-    /// the true minimum up to rounding, or the certificate built on it is unsound.
+    /// the cases (the [`Cylinder`] answers segments beside its side, the [`Capsule`] those
+    /// not near-parallel to its axis). An answer must be the true minimum up to rounding,
+    /// or the certificate built on it is unsound.
     fn exact_segment_minimum(&self, a: DVec3, b: DVec3) -> Option<(f64, f64)> {
         let _ = (a, b);
         None

@@ -152,11 +152,11 @@ impl DistanceField for GoldenOnly<'_> {
 /// A field with a closed-form segment minimum, a segment, and whether the field is convex
 /// (the golden-section search's bound holds): spheres, the ground, cylinders (half of them
 /// tall poles with the segment inside their height, so that the closed form applies),
-/// unions of a sphere and a cylinder (not convex).
+/// boxes, capsules, unions of a sphere and a cylinder (not convex).
 fn exact_case(rng: &mut ChaCha8Rng) -> (Box<dyn DistanceField>, DVec3, DVec3, bool) {
     let r = 0.02 + 0.3 * unit(rng);
     let (a, b) = (point(rng), point(rng));
-    let (field, convex): (Box<dyn DistanceField>, bool) = match rng.next_u64() % 5 {
+    let (field, convex): (Box<dyn DistanceField>, bool) = match rng.next_u64() % 7 {
         0 => (Box::new(Sphere::new(point(rng), r).unwrap()), true),
         1 => (Box::new(Ground::new(2.0 * unit(rng) - 1.0).unwrap()), true),
         2 => (
@@ -170,6 +170,20 @@ fn exact_case(rng: &mut ChaCha8Rng) -> (Box<dyn DistanceField>, DVec3, DVec3, bo
                 true,
             )
         }
+        4 => (
+            Box::new(
+                Cuboid::new(
+                    point(rng),
+                    DVec3::new(r, 0.02 + 0.3 * unit(rng), 0.02 + 0.3 * unit(rng)),
+                )
+                .unwrap(),
+            ),
+            true,
+        ),
+        5 => (
+            Box::new(Capsule::new(point(rng), point(rng), r).unwrap()),
+            true,
+        ),
         _ => (
             Box::new(
                 Union::new(vec![
@@ -282,6 +296,154 @@ fn closed_forms_at_their_edges() {
     let p = DVec3::new(0.5, 0.0, 1.0);
     let m = segment_minimum(&pole, p, p);
     assert!(same(m.lower_bound, pole.distance(p)) && same(m.minimum, pole.distance(p)));
+}
+
+/// Boxes and capsules against segments drawn to reach their hard cases: through the box
+/// or the capsule's core (negative minima), along a face or an axis (a coordinate or the
+/// direction held), ending inside, and near-parallel to the capsule's axis (which the
+/// closed form declines). Every answer is checked against the dense scan and the golden
+/// search (both shapes are convex).
+#[test]
+fn box_and_capsule_minima_hold_in_their_hard_cases() {
+    let mut rng = ChaCha8Rng::seed_from_u64(29);
+    let (mut inside, mut declined, mut answered) = (0, 0, 0);
+    for case in 0..CASES {
+        let c = point(&mut rng);
+        let e = DVec3::new(
+            0.05 + 0.3 * unit(&mut rng),
+            0.05 + 0.3 * unit(&mut rng),
+            0.05 + 0.3 * unit(&mut rng),
+        );
+        let axis = point(&mut rng);
+        let r = 0.02 + 0.2 * unit(&mut rng);
+        let (field, a, b): (Box<dyn DistanceField>, DVec3, DVec3) = if case % 2 == 0 {
+            // Through the centre's neighbourhood, or with one or two coordinates held.
+            let a = c + 0.8 * point(&mut rng);
+            let mut b = c + 0.8 * point(&mut rng);
+            match case % 8 {
+                0 => b.x = a.x,
+                2 => {
+                    b.y = a.y;
+                    b.z = a.z;
+                }
+                4 => b.z = c.z + e.z, // ending on the top face's plane
+                _ => {}
+            }
+            (Box::new(Cuboid::new(c, e).unwrap()), a, b)
+        } else {
+            // Crossing the capsule's axis, or beside and nearly parallel to it.
+            let a = c + 0.8 * point(&mut rng);
+            let b = match case % 8 {
+                1 => c + (c - a) + 0.3 * r * point(&mut rng),
+                3 => a + (axis - c) + 1e-4 * point(&mut rng),
+                _ => c + 0.8 * point(&mut rng),
+            };
+            (Box::new(Capsule::new(c, axis, r).unwrap()), a, b)
+        };
+        let Some((value, s)) = field.exact_segment_minimum(a, b) else {
+            declined += 1;
+            continue;
+        };
+        answered += 1;
+        inside += usize::from(value < 0.0);
+        assert!((0.0..=1.0).contains(&s), "case {case}: fraction {s}");
+        assert!(
+            (field.distance(a.lerp(b, s)) - value).abs() <= ROUNDING,
+            "case {case}"
+        );
+        let dense = dense_minimum(field.as_ref(), a, b);
+        assert!(
+            value <= dense + ROUNDING,
+            "case {case}: {value} above {dense}"
+        );
+        let golden = segment_minimum(&GoldenOnly(field.as_ref()), a, b);
+        assert!(
+            value >= golden.lower_bound - ROUNDING,
+            "case {case}: {value} below the golden bound {}",
+            golden.lower_bound
+        );
+        assert!(
+            value <= golden.minimum + ROUNDING,
+            "case {case}: {value} above the golden search's {}",
+            golden.minimum
+        );
+    }
+    // The draws reach the cases they are for.
+    assert!(inside >= CASES as usize / 10, "{inside} inside");
+    assert!(
+        declined >= 10 && answered >= CASES as usize * 3 / 4,
+        "{declined} / {answered}"
+    );
+}
+
+/// Box and capsule minima worked out by hand.
+#[test]
+fn box_and_capsule_closed_forms_at_their_edges() {
+    let close = |got: Option<(f64, f64)>, value: f64, s: f64| {
+        let (v, f) = got.expect("an answer");
+        assert!(
+            (v - value).abs() < 1e-15 && (f - s).abs() < 1e-15,
+            "{v} at {f}, expected {value} at {s}"
+        );
+    };
+    let unit_box = Cuboid::new(DVec3::ZERO, DVec3::ONE).unwrap();
+    // Passing an edge diagonally: closest at the middle, (1.5, 1.5), sqrt(2) (1.5 - 1) off
+    // the edge.
+    close(
+        unit_box.exact_segment_minimum(DVec3::new(3.0, 0.0, 0.0), DVec3::new(0.0, 3.0, 0.0)),
+        (2.0 * 0.25f64).sqrt(),
+        0.5,
+    );
+    // Through the centre along x: -1 there (the centre plane is a piece end).
+    close(
+        unit_box.exact_segment_minimum(DVec3::new(-3.0, 0.0, 0.0), DVec3::new(1.0, 0.0, 0.0)),
+        -1.0,
+        0.75,
+    );
+    // Inside, off centre, along x: -0.5 (the y face) wherever |x| <= 0.5; the first such
+    // candidate in order, the centre plane (the crossing at x = -0.5 ties it).
+    close(
+        unit_box.exact_segment_minimum(DVec3::new(-0.9, 0.5, 0.0), DVec3::new(0.9, 0.5, 0.0)),
+        -0.5,
+        0.5,
+    );
+    // Along the top face, 0.25 above it: constant, the first end.
+    close(
+        unit_box.exact_segment_minimum(DVec3::new(-0.5, 0.0, 1.25), DVec3::new(0.5, 0.0, 1.25)),
+        0.25,
+        0.0,
+    );
+    let link = Capsule::new(DVec3::ZERO, DVec3::new(0.0, 0.0, 1.0), 0.1).unwrap();
+    // Crossing above the axis's middle, 0.5 away: 0.4.
+    close(
+        link.exact_segment_minimum(DVec3::new(-1.0, 0.5, 0.5), DVec3::new(1.0, 0.5, 0.5)),
+        0.4,
+        0.5,
+    );
+    // Through the axis: -radius.
+    close(
+        link.exact_segment_minimum(DVec3::new(-1.0, 0.0, 0.3), DVec3::new(1.0, 0.0, 0.3)),
+        -0.1,
+        0.5,
+    );
+    // Beyond the top end: the end cap, at the point over it.
+    close(
+        link.exact_segment_minimum(DVec3::new(-1.0, 0.0, 2.0), DVec3::new(1.0, 0.0, 2.0)),
+        0.9,
+        0.5,
+    );
+    // A skew segment whose closest pair is interior to both: axis point z = 0.25, segment
+    // point (0.3, 0, 0.25), 0.3 away.
+    close(
+        link.exact_segment_minimum(DVec3::new(0.3, -1.0, -0.75), DVec3::new(0.3, 1.0, 1.25)),
+        0.2,
+        0.5,
+    );
+    // Parallel to the axis: declined (the search answers).
+    assert!(
+        link.exact_segment_minimum(DVec3::new(0.5, 0.0, 0.2), DVec3::new(0.5, 0.0, 0.8))
+            .is_none()
+    );
 }
 
 #[test]
