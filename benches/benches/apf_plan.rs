@@ -2,13 +2,16 @@
 //! Criterion benches of apf-plan's hot paths: the improved APF on experiment 2 and on a
 //! 20-obstacle scene, RRT* on the paper's 2-D scene (experiment 1), and both planners on
 //! scenes of 1 to 10 000 random spheres and poles (`scan_scene`, the same generator as
-//! `obstacle_index.rs`), which shows what the obstacle index saves per step.
+//! `obstacle_index.rs`), which shows what the obstacle index saves per step; and
+//! `certify::segment_minimum` per shape, its closed form against the golden-section search
+//! of the same field seen only through its distance.
 
 use std::hint::black_box;
 
+use apf_plan::certify::segment_minimum;
 use apf_plan::{
-    Apf, Cylinder, DistanceField, Mode, ObstacleSet, Planner, Problem, RrtStar, RrtStarOptions,
-    Sphere,
+    Apf, Capsule, Cuboid, Cylinder, DistanceField, Ground, Mode, ObstacleSet, Planner, Problem,
+    RrtStar, RrtStarOptions, Sphere,
 };
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use glam::DVec3;
@@ -126,11 +129,79 @@ fn obstacle_count(c: &mut Criterion) {
     g.finish();
 }
 
+/// A field seen only through its distance: `segment_minimum` of it is the golden search.
+struct SearchOnly<'a>(&'a dyn DistanceField);
+
+impl DistanceField for SearchOnly<'_> {
+    fn distance(&self, p: DVec3) -> f64 {
+        self.0.distance(p)
+    }
+}
+
+/// 64 arm-like pieces (30 cm, fixed pseudo-random directions) around each shape, closed
+/// form against search; each iteration minimises all 64.
+fn segment_minima(c: &mut Criterion) {
+    let pole = Cylinder::new(DVec3::new(0.4, 0.0, 0.5), 0.02, 1.0).unwrap();
+    let shapes: [(&str, Box<dyn DistanceField>); 5] = [
+        (
+            "sphere",
+            Box::new(Sphere::new(DVec3::new(0.4, 0.0, 0.2), 0.05).unwrap()),
+        ),
+        ("ground", Box::new(Ground::new(0.0).unwrap())),
+        ("pole_beside", Box::new(pole)),
+        (
+            "box",
+            Box::new(Cuboid::new(DVec3::new(0.4, 0.0, 0.1), DVec3::new(0.1, 0.05, 0.1)).unwrap()),
+        ),
+        (
+            "capsule",
+            Box::new(
+                Capsule::new(DVec3::new(0.3, -0.2, 0.3), DVec3::new(0.5, 0.2, 0.4), 0.03).unwrap(),
+            ),
+        ),
+    ];
+    let pieces: Vec<(DVec3, DVec3)> = (0..64)
+        .map(|k| {
+            let f = k as f64;
+            let a = DVec3::new(
+                0.2 + 0.004 * f,
+                0.3 * (1.7 * f).sin(),
+                0.2 + 0.3 * (0.9 * f).cos().abs(),
+            );
+            let d = DVec3::new((2.3 * f).cos(), (3.1 * f).sin(), 0.5 * (1.3 * f).sin()).normalize();
+            (a, a + 0.3 * d)
+        })
+        .collect();
+    let mut g = c.benchmark_group("segment_minimum_64");
+    for (name, field) in &shapes {
+        let field = field.as_ref();
+        g.bench_function(BenchmarkId::new("closed_form", name), |b| {
+            b.iter(|| {
+                pieces
+                    .iter()
+                    .map(|&(a, e)| segment_minimum(field, black_box(a), e).lower_bound)
+                    .fold(f64::INFINITY, f64::min)
+            })
+        });
+        let search = SearchOnly(field);
+        g.bench_function(BenchmarkId::new("golden_search", name), |b| {
+            b.iter(|| {
+                pieces
+                    .iter()
+                    .map(|&(a, e)| segment_minimum(&search, black_box(a), e).lower_bound)
+                    .fold(f64::INFINITY, f64::min)
+            })
+        });
+    }
+    g.finish();
+}
+
 criterion_group!(
     benches,
     experiment2,
     twenty_obstacles,
     rrt_2d,
-    obstacle_count
+    obstacle_count,
+    segment_minima
 );
 criterion_main!(benches);
