@@ -7,9 +7,12 @@ use crate::PlanError;
 use crate::error::{finite_point, positive};
 
 /// Smallest `sin²` of the angle between a query segment and the axis for which
-/// [`Capsule::exact_segment_minimum`] solves for the two lines' closest pair. Below it the
-/// 2×2 system loses about `-log10(sin²)` digits: near-parallel segments go to the
-/// golden-section search instead (`1e-4` is an angle of 0.57°).
+/// [`Capsule::exact_segment_minimum`] solves for the two lines' closest pair. The solve
+/// loses about `-log10(sin²)` digits of the fraction, and where the segment crosses the
+/// axis the value moves by up to `sin × |b - a|` per unit of fraction: an error of about
+/// `1e-16 |r| / sin` m, `r` the way from the segment's start to the axis. At `1e-4` (an
+/// angle of 0.57°) that is `1e-14 |r|`, a hundredth of the certifier's rounding
+/// allowance; nearer parallel the golden-section search answers.
 pub const CAPSULE_MIN_SIN2: f64 = 1e-4;
 
 /// A solid capsule around the segment `a`-`b`, world frame, metres. `a == b` is a sphere.
@@ -88,7 +91,8 @@ impl DistanceField for Capsule {
     /// is evaluated at each and the least wins (every candidate is a real point, so the
     /// answer is never below the true minimum, and one of them is the minimiser).
     /// Segments closer to parallel than [`CAPSULE_MIN_SIN2`] are left to the search
-    /// (`None`): there the closest pair is ill-conditioned.
+    /// (`None`): there the closest pair is ill-conditioned. So is a non-finite answer
+    /// (coordinates near overflow).
     fn exact_segment_minimum(&self, a: DVec3, b: DVec3) -> Option<(f64, f64)> {
         let d1 = b - a;
         let d2 = self.b - self.a;
@@ -103,10 +107,15 @@ impl DistanceField for Capsule {
         if l2 > 0.0 && l1 > 0.0 {
             let c = d1.dot(d2);
             let denom = l1 * l2 - c * c;
-            if denom <= CAPSULE_MIN_SIN2 * l1 * l2 {
+            // A NaN from an overflow declines too.
+            if denom.is_nan() || denom <= CAPSULE_MIN_SIN2 * l1 * l2 {
                 return None;
             }
-            let r = a - self.a;
+            // From the axis point nearest `a`, not from the axis end: the rounding of the
+            // solve grows with `|r|`, and this `r` is no longer than the way from `a` to
+            // any axis point (where the segment crosses the axis, at most its length),
+            // however long the axis.
+            let r = a - (self.a + d2 * closest_fraction(self.a, self.b, a));
             let (e, f) = (d1.dot(r), d2.dot(r));
             // Stationary point of |r + s d1 - t d2|²: l1 s - c t = -e, c s - l2 t = -f.
             candidates[count] = ((c * f - l2 * e) / denom).clamp(0.0, 1.0);
@@ -116,6 +125,7 @@ impl DistanceField for Capsule {
             .iter()
             .map(|&s| (self.distance(a.lerp(b, s)), s))
             .min_by(|x, y| x.0.total_cmp(&y.0))
+            .filter(|&(v, s)| v.is_finite() && s.is_finite())
     }
 }
 

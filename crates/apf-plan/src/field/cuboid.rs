@@ -165,7 +165,8 @@ impl DistanceField for Cuboid {
                 }
             }
         }
-        Some(best)
+        // A non-finite value or place (coordinates near overflow): the search answers.
+        (best.0.is_finite() && best.1.is_finite()).then_some(best)
     }
 }
 

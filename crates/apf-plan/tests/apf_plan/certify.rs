@@ -439,6 +439,48 @@ fn box_and_capsule_closed_forms_at_their_edges() {
         0.2,
         0.5,
     );
+    // A long axis, crossed at 0.63 deg (just above the threshold) through its middle: the
+    // closest pair is solved from the axis point nearest `a`, so the answer is the true
+    // -radius at the middle however far the axis ends are (from the ends, 1e6 m gave a
+    // bound 3e-8 m too high, 665 times the rounding allowance).
+    for half_length in [1e2, 1e4, 1e6] {
+        let long = Capsule::new(
+            DVec3::new(0.0, 0.0, -half_length),
+            DVec3::new(0.0, 0.0, half_length),
+            0.1,
+        )
+        .unwrap();
+        let (a, b) = (DVec3::new(-0.5, 0.0, -45.16), DVec3::new(0.5, 0.0, 45.16));
+        let m = segment_minimum(&long, a, b);
+        assert!(
+            m.lower_bound <= -0.1 && m.minimum + 0.1 <= EXACT_SLACK * (1.0 + b.length()),
+            "axis of {half_length} m: {} / {}",
+            m.minimum,
+            m.lower_bound
+        );
+    }
+    // Crossing the axis below the angle threshold, off its middle: the search answers,
+    // and its bound holds.
+    for k in 1..=20 {
+        let slope = 1e-4 * f64::from(k);
+        let shift = 0.37 + 0.01 * f64::from(k);
+        let (a, b) = (
+            DVec3::new(-slope, 0.0, shift - 0.5),
+            DVec3::new(slope, 0.0, shift + 0.5),
+        );
+        let m = segment_minimum(&link, a, b);
+        assert!(m.lower_bound <= -0.1, "slope {slope}: {}", m.lower_bound);
+    }
+    // Near overflow: no answer rather than a NaN one.
+    let huge = DVec3::new(1e300, -1e300, 1e300);
+    for field in [
+        &link as &dyn DistanceField,
+        &Cuboid::new(DVec3::ZERO, DVec3::ONE).unwrap(),
+    ] {
+        if let Some((v, s)) = field.exact_segment_minimum(-huge, huge * 0.9) {
+            assert!(v.is_finite() && (0.0..=1.0).contains(&s), "{v} at {s}");
+        }
+    }
     // Parallel to the axis: declined (the search answers).
     assert!(
         link.exact_segment_minimum(DVec3::new(0.5, 0.0, 0.2), DVec3::new(0.5, 0.0, 0.8))
