@@ -112,22 +112,12 @@ pub fn obstacle_fields(specs: &[Obstacle]) -> Result<Vec<Box<dyn DistanceField>>
                     center,
                     half_extents,
                 } => Box::new(Cuboid::new(center, half_extents)?),
-                Obstacle::Ground { height } => Box::new(ground_slab(height)?),
+                // The half-space `z <= height`: its distance is the height above the plane
+                // exactly (the arm model has its own rule for the ground, `split_obstacles`).
+                Obstacle::Ground { height } => Box::new(apf_plan::Ground::new(height)?),
             })
         })
         .collect()
-}
-
-/// Half extent of the slab that stands in for the ground plane (m): as wide as the largest
-/// coordinate a scenario may hold, so every point of a scene is above its top face, where
-/// its distance is exactly the height above the plane.
-const GROUND_SLAB_HALF_M: f64 = crate::scenario::bounds::LENGTH_M;
-
-/// The ground `z = height` as a distance field: a flat `apf_plan::Cuboid` whose top face is
-/// the plane (apf-plan has no half-space field yet).
-fn ground_slab(height: f64) -> Result<Cuboid, PlanError> {
-    let half = DVec3::splat(GROUND_SLAB_HALF_M);
-    Cuboid::new(DVec3::new(0.0, 0.0, height - half.z), half)
 }
 
 /// The planner `method` configured from the scenario's `[planner]` section.
