@@ -349,6 +349,9 @@ pub struct SplineReport {
     /// The result's largest limit ratio (peak / limit over every piece, joint and
     /// quantity, exact extrema): `<= 1`.
     pub limit_ratio: f64,
+    /// Interior waypoints that broke a coupling and were moved onto the couplings before
+    /// seeding ([`optimal`] only; 0 for [`smooth`], which passes through every waypoint).
+    pub projected_waypoints: usize,
 }
 
 /// The work of the convex subproblems of one optimisation ([`Spline::counts`]), for
@@ -851,6 +854,7 @@ pub fn smooth(
             solver_failures,
             stop,
             limit_ratio: f64::NAN,
+            projected_waypoints: 0,
         },
     )
     .map(|spline| Spline { counts, ..spline })

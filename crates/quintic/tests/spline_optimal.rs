@@ -148,6 +148,46 @@ fn couplings_hold_along_the_whole_motion() {
 }
 
 #[test]
+fn interior_waypoints_that_break_a_coupling_are_moved_onto_it() {
+    // q0 + q2 = 0 at the ends; the interior waypoints break it by 0.2 and -0.15 rad (a
+    // path planned without the coupling).
+    let disc = Disc { dof: 3, ..DISC };
+    let mut points: Vec<Vec<f64>> = waypoints()
+        .iter()
+        .map(|p| vec![p[0], p[1], -p[0]])
+        .collect();
+    points[1][2] += 0.2;
+    points[2][0] -= 0.15;
+    let lim = limits(3);
+    let coupling = LinearCoupling::new(vec![1.0, 0.0, 1.0], 0.0).unwrap();
+    let s = certified_optimal(
+        &points,
+        &lim,
+        &disc,
+        std::slice::from_ref(&coupling),
+        &OptimalOptions::default(),
+    );
+    assert_eq!(s.report().projected_waypoints, 2, "{:?}", s.report());
+    assert_coupling_holds(&s, &coupling);
+    // The ends are the given ones, and the motion beats rest-to-rest through the moved
+    // waypoints (each moved by the residual over the coefficients' norm, along them).
+    let ends = s.waypoints();
+    assert_eq!(ends[0], points[0]);
+    assert_eq!(ends[ends.len() - 1], points[3]);
+    let moved: Vec<Vec<f64>> = points
+        .iter()
+        .map(|p| {
+            let r = coupling.residual(p) / 2.0;
+            vec![p[0] - r, p[1], p[2] - r]
+        })
+        .collect();
+    assert!(s.total_duration() < r2r_total(&moved, &lim));
+    // Without the coupling nothing moves.
+    let free = certified_optimal(&points, &lim, &disc, &[], &OptimalOptions::default());
+    assert_eq!(free.report().projected_waypoints, 0);
+}
+
+#[test]
 fn a_weighted_coupling_between_joints_of_other_limits_holds_along_the_whole_motion() {
     // 2 q0 + q2 = 0, joint 2 with other limits than joint 0: the elimination's factor
     // (coefficients and the ratio of the joints' variable scales) is not 1 here.
@@ -227,7 +267,9 @@ fn a_seed_through_the_obstacle_or_a_broken_coupling_is_an_error() {
             &OptimalOptions::default(),
             &mut yes
         ),
-        Err(QuinticError::CouplingViolated { waypoint: 1, .. })
+        // The goal (distinct waypoint 3, residual 1) breaks it; the interior ones would
+        // be moved onto it.
+        Err(QuinticError::CouplingViolated { waypoint: 3, .. })
     ));
     let mut no = |_: &Spline| false;
     assert!(matches!(

@@ -30,6 +30,13 @@
 //!
 //! # Seeds and knots
 //!
+//! The first and the last waypoint must keep the couplings; an interior waypoint that
+//! breaks one (a path planned without them, e.g. by a whole-arm joint-space search) is
+//! first moved to the nearest point that keeps them (the start plus the null-space part of
+//! its offset from the start; [`SplineReport::projected_waypoints`]), and "the waypoints"
+//! below are the moved ones. A motion that holds the couplings can then be slower than
+//! [`super::smooth`] through the original waypoints, which does not hold them.
+//!
 //! Every seed is certified like a step (limits, sampled clearance, `certify`):
 //! 1. rest-to-rest through the waypoints (keeps every coupling; where it is not clear,
 //!    the bent straight line (3.) is the only seed, and neither clearing is an error);
@@ -530,6 +537,43 @@ impl NullSpace {
     }
 }
 
+/// `distinct` (the distinct waypoints, whose ends keep the couplings) with every interior
+/// waypoint that breaks a coupling by more than `tolerance` moved onto the couplings: the
+/// start plus the null-space part of the waypoint's offset from it (the nearest point of
+/// the couplings' affine set, which the start lies in). The interior waypoints are a seed,
+/// not a constraint; a path planned without the couplings (e.g. a whole-arm joint-space
+/// search) still seeds the optimisation this way. Returns the waypoints, distinct again,
+/// and how many moved.
+fn onto_couplings(
+    distinct: Vec<Vec<f64>>,
+    limits: &[Limits],
+    couplings: &[LinearCoupling],
+    tolerance: f64,
+) -> Result<(Vec<Vec<f64>>, usize), QuinticError> {
+    let last = distinct.len() - 1;
+    let breaks = |p: &[f64]| couplings.iter().any(|c| c.residual(p).abs() > tolerance);
+    let moved = (1..last).filter(|&k| breaks(&distinct[k])).count();
+    if moved == 0 {
+        return Ok((distinct, 0));
+    }
+    let null = NullSpace::new(couplings);
+    let start = distinct[0].clone();
+    let points: Vec<Vec<f64>> = distinct
+        .into_iter()
+        .enumerate()
+        .map(|(k, p)| {
+            if k == 0 || k == last || !breaks(&p) {
+                return p;
+            }
+            let mut offset: Vec<f64> = p.iter().zip(&start).map(|(x, s)| x - s).collect();
+            null.project(&mut offset);
+            start.iter().zip(&offset).map(|(s, d)| s + d).collect()
+        })
+        .collect();
+    let (points, _) = distinct_knots(&points, limits)?;
+    Ok((points, moved))
+}
+
 /// The state (position, velocity, acceleration per joint) of `it` at time `t` (s).
 fn state_at(it: &Iterate, t: f64) -> Result<[Vec<f64>; 3], QuinticError> {
     let m = it.h.len();
@@ -961,8 +1005,10 @@ impl Run<'_, '_> {
 ///
 /// # Errors
 /// As [`super::smooth`]; [`QuinticError::LengthMismatch`] when the constraint or a coupling
-/// has another number of joints; [`QuinticError::CouplingViolated`] when a waypoint breaks a
-/// coupling by more than [`OptimalOptions::coupling_tolerance`];
+/// has another number of joints; [`QuinticError::CouplingViolated`] when the first or the
+/// last waypoint breaks a coupling by more than [`OptimalOptions::coupling_tolerance`]
+/// (interior waypoints that break one are moved onto the couplings first, as
+/// [`SplineReport::projected_waypoints`] counts);
 /// [`QuinticError::SeedInfeasible`] when neither the rest-to-rest motion through the
 /// waypoints nor the bent straight line nor a restored seed (module `restore`) clears the
 /// margin and passes `certify` (the clearance and time reported are the first's).
@@ -993,8 +1039,8 @@ pub fn optimal(
                 found: coupling.coefficients.len(),
             });
         }
-        for (k, p) in distinct.iter().enumerate() {
-            let residual = coupling.residual(p);
+        for k in [0, distinct.len() - 1] {
+            let residual = coupling.residual(&distinct[k]);
             if residual.is_nan() || residual.abs() > options.coupling_tolerance {
                 return Err(QuinticError::CouplingViolated {
                     coupling: c,
@@ -1005,6 +1051,8 @@ pub fn optimal(
             }
         }
     }
+    let (distinct, projected_waypoints) =
+        onto_couplings(distinct, limits, couplings, options.coupling_tolerance)?;
     let (rest, rest_to_rest_total) = rest_seed(&distinct, limits)?;
     let mut run = Run {
         limits,
@@ -1026,6 +1074,7 @@ pub fn optimal(
             solver_failures: 0,
             stop: StopReason::IterationLimit,
             limit_ratio: f64::NAN,
+            projected_waypoints,
         },
     };
     let (clearance, time) = sampled_clearance(&rest, constraint, options.check_samples)?;
