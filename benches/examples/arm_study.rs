@@ -421,7 +421,7 @@ fn route(u: Option<PlannerUsed>) -> usize {
     match u {
         Some(PlannerUsed::ToolPoint(_)) => 0,
         Some(PlannerUsed::ToolSpaceArm(_)) => 1,
-        Some(PlannerUsed::JointSpace) => 2,
+        Some(PlannerUsed::JointSpace | PlannerUsed::JointSpaceHeld) => 2,
         _ => 3,
     }
 }
@@ -514,7 +514,13 @@ fn main() {
                 );
             }
         }
-        if verbose && runs.iter().any(|r| r.used == Some(PlannerUsed::JointSpace)) {
+        if verbose
+            && runs.iter().any(|r| {
+                r.used.is_some_and(|u| {
+                    matches!(u, PlannerUsed::JointSpace | PlannerUsed::JointSpaceHeld)
+                })
+            })
+        {
             eprintln!("seed {seed}: joint-space scene\n{text}");
         }
         if verbose {

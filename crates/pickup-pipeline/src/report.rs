@@ -471,7 +471,7 @@ pub fn json(o: &Outcome) -> JsonReport {
         units: units_json(s),
         planner: JsonPlanner {
             method: match o.planner_used {
-                PlannerUsed::JointSpace => "rrt-connect".to_string(),
+                PlannerUsed::JointSpace | PlannerUsed::JointSpaceHeld => "rrt-connect".to_string(),
                 PlannerUsed::JointLine => "joint-line".to_string(),
                 _ => o.planner.method.name().to_string(),
             },

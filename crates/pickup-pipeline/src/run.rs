@@ -16,7 +16,7 @@ use crate::arm::{
     ArmError, ArmModel, Contact, Ground, ToolSpaceArm, piece_name, point_segment_distance,
 };
 use crate::clearance_oracle::{ArmClearance, tool_couplings};
-use crate::joint_plan::{ArmSpace, plan_joint_space};
+use crate::joint_plan::{ArmSpace, plan_held_joint_space, plan_joint_space};
 use crate::robot::Robot;
 use crate::scenario::{
     BranchChoice, Motion, Obstacle, PlannerMethod, PlannerSpec, Scenario, ScenarioError,
@@ -347,8 +347,12 @@ pub enum PlannerUsed {
     /// A planner among the whole arm's tool-space fields ([`ToolSpaceArm`]), tool orientation
     /// held on one branch.
     ToolSpaceArm(PlannerMethod),
-    /// RRT-Connect over joint angles with the whole arm ([`crate::joint_plan`]).
+    /// RRT-Connect over joint angles with the whole arm ([`crate::joint_plan`]), the tool
+    /// free to tilt between the ends.
     JointSpace,
+    /// RRT-Connect over the joint angles that hold the tool's orientation (the task's
+    /// `tool`), with the whole arm ([`crate::joint_plan::plan_held_joint_space`]).
+    JointSpaceHeld,
     /// A tour leg's straight joint-space motion between its raised ends ([`plan_leg`]): no
     /// planner ran; the motion passed the whole-arm verification as it was.
     JointLine,
@@ -363,6 +367,7 @@ impl PlannerUsed {
             Self::ToolPoint(m) => m.name().to_string(),
             Self::ToolSpaceArm(m) => format!("{} (whole arm, tool space)", m.name()),
             Self::JointSpace => "rrt-connect (whole arm, joint space)".to_string(),
+            Self::JointSpaceHeld => "rrt-connect (whole arm, joint space, tool held)".to_string(),
             Self::JointLine => "joint-space line (tour leg)".to_string(),
         }
     }
@@ -370,7 +375,10 @@ impl PlannerUsed {
     /// True for a whole-arm replan (tool space or joint space).
     #[must_use]
     pub fn is_whole_arm(&self) -> bool {
-        matches!(self, Self::ToolSpaceArm(_) | Self::JointSpace)
+        matches!(
+            self,
+            Self::ToolSpaceArm(_) | Self::JointSpace | Self::JointSpaceHeld
+        )
     }
 }
 
@@ -888,20 +896,36 @@ fn end_configurations(
 
 /// The joint-space route ([`crate::joint_plan`]): an RRT-Connect run over the whole arm's
 /// configurations between the allowed end configurations, executed and verified; `None` when
-/// no run reaches the goal. `time_limited` is set when the wall-clock safety net stopped a run.
+/// no run reaches the goal. With `hold`, the run searches only the configurations that keep
+/// the tool's orientation ([`plan_held_joint_space`] with [`tool_couplings`] of each start).
+/// `time_limited` is set when the wall-clock safety net stopped a run.
+#[allow(clippy::too_many_arguments)]
 fn plan_joint_route(
     scenario: &Scenario,
     robot: &Robot,
     spec: &crate::scenario::RobotSpec,
     model: &ArmModel<'_>,
     tolerance: f64,
+    hold: bool,
     time_limited: &Cell<bool>,
 ) -> Result<Option<Attempt>, PipelineError> {
     let space = ArmSpace::new(model);
     let starts = end_configurations(scenario, robot, &space, scenario.task.start);
     let goals = end_configurations(scenario, robot, &space, scenario.task.goal);
     let rrt = &scenario.planner.rrt;
-    let search = plan_joint_space(&space, &starts, &goals, rrt.seed, rrt.time_budget_s)?;
+    let search = if hold {
+        let couplings_of = |q: &[f64]| tool_couplings(robot, scenario.task.tool, q).ok();
+        plan_held_joint_space(
+            model,
+            &couplings_of,
+            &starts,
+            &goals,
+            rrt.seed,
+            rrt.time_budget_s,
+        )?
+    } else {
+        plan_joint_space(&space, &starts, &goals, rrt.seed, rrt.time_budget_s)?
+    };
     time_limited.set(time_limited.get() | search.time_limited);
     let Some(plan) = search.plan else {
         return Ok(None);
@@ -1170,8 +1194,11 @@ fn branch_name(b: Branch) -> String {
 ///    ran; a custom chain: whenever its tool-only motion collided or its path had no IK
 ///    solution), RRT-Connect plans in joint space with the
 ///    whole arm ([`crate::joint_plan`]) between the allowed end configurations (auto: any
-///    branch; the tool may tilt on the way); the joint path is densified in joint space to the
-///    path tolerance, timed and verified. [`Outcome::planner_used`] says which route won.
+///    branch): where the task holds the tool (the paper's arm), first among the
+///    configurations that keep its orientation ([`PlannerUsed::JointSpaceHeld`]), then with
+///    the tool free to tilt on the way ([`PlannerUsed::JointSpace`]); the joint path is
+///    densified in joint space to the path tolerance, timed and verified.
+///    [`Outcome::planner_used`] says which route won.
 ///
 /// Every attempt inserts waypoints where the joint-space line between waypoints strays
 /// beyond the tolerance (what rest-to-rest motion follows; the paper's scenarios stay within
@@ -1428,7 +1455,8 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
             }
         }
     }
-    // Joint space: any chain, the tool free to tilt and the branch to change between the ends.
+    // Joint space: any chain, the branch free to change between the ends, the tool held
+    // (where the task holds it) and then free to tilt.
     // The paper's arm takes it after the tool-space route ran (not where an end is too near
     // the stretch or the base axis for that route's region, nor after an IK failure along the
     // tool path: those keep the tool-only result); a custom chain, whenever its tool-only
@@ -1440,12 +1468,30 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
             Some(_) => collided && tool_space_ran,
             None => collided || ik_failed,
         };
-    if joint_route
-        && let Ok(Some(a)) =
-            plan_joint_route(scenario, &robot, spec, &model, tolerance, &clock_fired)
-        && a.verified()
-    {
-        return Ok(finish(a, PlannerUsed::JointSpace));
+    if joint_route {
+        // The tool held first where the task asks for it (its orientation kept along the
+        // whole motion), then free to tilt.
+        let can_hold = scenario.task.tool.hold && robot.pitch_yaw().is_some();
+        for (hold, used) in [
+            (true, PlannerUsed::JointSpaceHeld),
+            (false, PlannerUsed::JointSpace),
+        ] {
+            if hold && !can_hold {
+                continue;
+            }
+            if let Ok(Some(a)) = plan_joint_route(
+                scenario,
+                &robot,
+                spec,
+                &model,
+                tolerance,
+                hold,
+                &clock_fired,
+            ) && a.verified()
+            {
+                return Ok(finish(a, used));
+            }
+        }
     }
     match first {
         Some(result) => result.map(|a| finish(a, PlannerUsed::ToolPoint(scenario.planner.method))),

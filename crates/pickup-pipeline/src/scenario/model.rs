@@ -192,7 +192,7 @@ pub struct ToolSpec {
     /// yaw (its analytic IK needs them).
     pub constrain_approach: bool,
     /// Whether the orientation is held along the whole motion (`hold = true`, the default);
-    /// `false` frees it between the ends (used by `motion = "optimal"`).
+    /// `false` frees it between the ends (for `motion = "optimal"` and the joint-space route).
     pub hold: bool,
 }
 

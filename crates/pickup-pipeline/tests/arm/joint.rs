@@ -1,5 +1,5 @@
 //! The joint-space route of `run::plan` (RRT-Connect over the whole arm's configurations):
-//! a custom chain whose links hit a sphere, a paper-arm scene that no tool-held motion
+//! a custom chain whose links hit a sphere, a paper-arm scene that no tool-space motion
 //! solves, and a property test: every plan `pickup plan` would return with exit 0 (a
 //! verified outcome) passes this suite's own re-check of the whole arm at every output
 //! sample: obstacles, the ground and self-collision, with `independent`'s distance code (no
@@ -122,9 +122,10 @@ fn a_custom_chain_whose_elbow_hits_a_sphere_is_replanned_in_joint_space() {
     assert_eq!(json["planner"]["method"], "rrt-connect");
 }
 
-/// A box at the upper arm's height that no tool-held motion on the elbow-up branch clears
+/// A box at the upper arm's height that no tool-space motion on the elbow-up branch clears
 /// (arm study, seed 202), timed rest-to-rest (the default `optimal` bends the tool-space
-/// RRT* path's own motion clear, so the joint-space route would not be reached).
+/// RRT* path's own motion clear, so the joint-space route would not be reached). The
+/// joint-space search within the configurations that hold the tool passes it.
 const BOX_SCENE: &str = "[units]\nlength = \"cm\"\n[robot]\npreset = \"paper-5dof\"\nlink_radius = 1\n\
 [task]\nbranch = \"elbow-up\"\nstart = [28.2739, -12.2803, 8.5081]\ngoal = [31.0433, 29.0540, 7.7544]\n\
 [[obstacles]]\nshape = \"box\"\ncenter = [20.8647, 1.9562, 33.3626]\nhalf_extents = [2.8267, 2.4132, 3.8077]\n\
@@ -132,11 +133,33 @@ const BOX_SCENE: &str = "[units]\nlength = \"cm\"\n[robot]\npreset = \"paper-5do
 motion = \"rest-to-rest\"\n[output]\nsample_rate = 100\n";
 
 #[test]
-fn a_box_no_held_tool_motion_clears_is_passed_in_joint_space_deterministically() {
+fn a_box_no_tool_space_motion_clears_is_passed_in_joint_space_tool_held_deterministically() {
     let s = scenario::parse(BOX_SCENE, "box.toml", "box").expect("valid");
     let o = run::plan(&s).expect("plan");
     assert!(o.verified(), "{:?}", o.verification.violations(s.units));
-    assert_eq!(o.planner_used, PlannerUsed::JointSpace);
+    assert_eq!(o.planner_used, PlannerUsed::JointSpaceHeld);
+    assert_eq!(
+        o.planner_used.name(),
+        "rrt-connect (whole arm, joint space, tool held)"
+    );
+    assert!(o.whole_arm);
+    // The tool's frame turns nowhere along the motion (FK of every output sample against
+    // the start's), and its tip ends at the goal.
+    let rotation = |q: &[f64]| o.robot.chain().fk(q).expect("fk").matrix3;
+    let first = rotation(&o.joints[0]);
+    let mut samples = 0;
+    for sample in o.trajectory.sample(s.output.sample_rate).expect("samples") {
+        let m = rotation(&sample.position);
+        let turn = (m - first)
+            .to_cols_array()
+            .iter()
+            .fold(0.0_f64, |a, x| a.max(x.abs()));
+        assert!(turn <= 1e-9, "t = {}: the tool turned by {turn}", sample.t);
+        samples += 1;
+    }
+    assert!(samples > 50);
+    let last = o.joints.last().expect("joints");
+    assert!((o.robot.tool_position(last).expect("fk") - s.task.goal).length() < 1e-6);
     assert!(recheck_arm(&o) > 50);
     // The executed tool path follows the reported path within the tolerance.
     assert!(o.path_deviation <= s.planner.path_tolerance_or_default() + 1e-9);
