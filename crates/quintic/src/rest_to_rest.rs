@@ -206,6 +206,73 @@ fn bang_bang_unchecked(distance: f64, limits: &Limits) -> f64 {
     }
 }
 
+/// The time-optimal rest-to-rest time (s) of one joint over `distance` (rad) under all of
+/// `limits`, the jerk limit included: without one, [`bang_bang_time`]; with one, the
+/// double-S profile (jerk `±jmax` phases of `tj` round constant-acceleration phases of `ta`,
+/// then a cruise), in closed form by the three cases of which limits the move reaches:
+/// - `vmax` (cruise): the acceleration phase reaches `a* = min(amax, sqrt(vmax jmax))` and
+///   lasts `Ta = vmax / a* + a* / jmax`; the time is `|D| / vmax + Ta`;
+/// - `amax` but not `vmax`: the peak speed `vp` solves `vp² / amax + vp amax / jmax = |D|`,
+///   the time is `2 (vp / amax + amax / jmax)`;
+/// - neither: `4 (|D| / (2 jmax))^(1/3)`.
+///
+/// No motion within the limits is shorter, so this is the tighter lower bound where a jerk
+/// limit applies (at least [`bang_bang_time`], equal to it as `jmax` grows).
+///
+/// # Errors
+/// As [`bang_bang_time`] (naming `limited_time`).
+pub fn limited_time(distance: f64, limits: &Limits) -> Result<f64, QuinticError> {
+    check_finite(|| "distance".to_string(), distance)?;
+    limits.validate()?;
+    let t = limited_unchecked(distance, limits);
+    check_finite(
+        || "limited_time (distance / limits overflows)".to_string(),
+        t,
+    )?;
+    Ok(t)
+}
+
+fn limited_unchecked(distance: f64, limits: &Limits) -> f64 {
+    let Some(j) = limits.jerk else {
+        return bang_bang_unchecked(distance, limits);
+    };
+    let d = distance.abs();
+    if d == 0.0 {
+        return 0.0;
+    }
+    let (v, a) = (limits.velocity, limits.acceleration);
+    // Reaching v: the acceleration phase's peak a* and duration, and the distance of the
+    // acceleration and deceleration phases together (v times that duration).
+    let peak = a.min((v * j).sqrt());
+    let ramp = v / peak + peak / j;
+    if d >= v * ramp {
+        return d / v + ramp;
+    }
+    // Not reaching v. Reaching a needs a peak speed vp >= a² / j, where the distance is
+    // vp (vp / a + a / j); below it the profile is jerk phases only.
+    let vp_min = a * a / j;
+    if d >= vp_min * (vp_min / a + a / j) {
+        // vp² / a + vp a / j - d = 0, the positive root, written without cancellation.
+        let b = a / j;
+        let vp = 2.0 * d / (b + (b * b + 4.0 * d / a).sqrt());
+        return 2.0 * (vp / a + a / j);
+    }
+    4.0 * (d / (2.0 * j)).cbrt()
+}
+
+/// The slowest joint's [`limited_time`] from `from` to `to` (rad): the tightest of these
+/// lower bounds where a jerk limit applies.
+///
+/// # Errors
+/// As [`bang_bang_common_time`] (naming `limited_time`).
+pub fn limited_common_time(
+    from: &[f64],
+    to: &[f64],
+    limits: &[Limits],
+) -> Result<f64, QuinticError> {
+    slowest_joint(from, to, limits, "limited_time", limited_unchecked)
+}
+
 /// The lower bound (s) of any rest-to-rest motion of several joints from `from` to `to`
 /// (rad, one entry per joint) under per-joint `limits`: the slowest joint's
 /// [`bang_bang_time`] (every joint must complete its own move).
@@ -393,5 +460,86 @@ mod tests {
         // An overflowing result is an error, not +inf.
         let tiny = Limits::new(1e-300, 1e-300).unwrap();
         assert!(bang_bang_time(1e300, &tiny).is_err());
+    }
+
+    #[test]
+    fn limited_time_in_its_three_cases_by_hand() {
+        // Cruise: jerk 1 s up to a = 1 and 1 s down to v = 1 (1 m), 8 m at 1 m/s, the same
+        // down: 12 s.
+        let l = Limits::new(1.0, 1.0).unwrap().with_jerk(1.0).unwrap();
+        assert_close!(limited_time(10.0, &l).unwrap(), 12.0, 1e-14);
+        // Acceleration reached, not the speed: vp² + vp - 10 = 0, 2 (vp + 1).
+        let l = Limits::new(10.0, 1.0).unwrap().with_jerk(1.0).unwrap();
+        let vp = (41f64.sqrt() - 1.0) / 2.0;
+        assert_close!(limited_time(-10.0, &l).unwrap(), 2.0 * (vp + 1.0), 1e-14);
+        // Jerk phases only: 1 s up, 1 s down (1 m at 1 m/s), the same down: 4 s for 2 m.
+        let l = Limits::new(10.0, 10.0).unwrap().with_jerk(1.0).unwrap();
+        assert_close!(limited_time(2.0, &l).unwrap(), 4.0, 1e-14);
+        // Without a jerk limit, the bang-bang time; no distance, no time.
+        let l = Limits::new(2.0, 3.0).unwrap();
+        assert_close!(
+            limited_time(5.0, &l).unwrap(),
+            bang_bang_time(5.0, &l).unwrap(),
+            0.0
+        );
+        assert_close!(
+            limited_time(0.0, &l.with_jerk(1.0).unwrap()).unwrap(),
+            0.0,
+            0.0
+        );
+        assert!(limited_time(f64::NAN, &l).is_err());
+    }
+
+    #[test]
+    fn limited_time_lies_between_bang_bang_and_the_quintic_and_is_continuous() {
+        // Any motion within the limits (the jerk-limited quintic of `min_duration`) takes at
+        // least the optimum, which takes at least the bang-bang time; across each case
+        // boundary the time is continuous and it grows with the distance.
+        for (v, a, j) in [
+            (1.0, 1.0, 1.0),
+            (10.0, 1.0, 1.0),
+            (10.0, 10.0, 1.0),
+            (1.1, 0.87, 4.36),
+        ] {
+            let l = Limits::new(v, a).unwrap().with_jerk(j).unwrap();
+            let mut last = 0.0;
+            for k in 1..=400 {
+                let d = 0.05 * f64::from(k);
+                let t = limited_time(d, &l).unwrap();
+                assert!(t >= bang_bang_time(d, &l).unwrap() * (1.0 - 1e-12), "{d}");
+                assert!(t <= min_duration(d, &l).unwrap() * (1.0 + 1e-12), "{d}");
+                assert!(t > last, "{d}");
+                last = t;
+            }
+            let peak = a.min((v * j).sqrt());
+            let cruise = v * (v / peak + peak / j);
+            let accel = (a * a / j) * (a / j + a / j);
+            for edge in [cruise, accel] {
+                let (below, above) = (edge * (1.0 - 1e-9), edge * (1.0 + 1e-9));
+                let jump = limited_time(above, &l).unwrap() - limited_time(below, &l).unwrap();
+                assert!(jump.abs() < 1e-6, "{v} {a} {j} at {edge}: {jump}");
+            }
+        }
+        // A very large jerk limit gives the bang-bang time.
+        let l = Limits::new(1.0, 2.0).unwrap();
+        let stiff = l.with_jerk(1e12).unwrap();
+        for d in [0.1, 0.5, 3.0] {
+            let (t, b) = (
+                limited_time(d, &stiff).unwrap(),
+                bang_bang_time(d, &l).unwrap(),
+            );
+            assert!((t - b).abs() <= 1e-5 * b, "{d}: {t} vs {b}");
+        }
+        let from = [0.0, 1.0];
+        let to = [1.0, -1.0];
+        let ls = [
+            stiff,
+            Limits::new(1.0, 1.0).unwrap().with_jerk(1.0).unwrap(),
+        ];
+        assert_close!(
+            limited_common_time(&from, &to, &ls).unwrap(),
+            limited_time(2.0, &ls[1]).unwrap(),
+            0.0
+        );
     }
 }
