@@ -66,7 +66,7 @@ pub const MAX_END_PAIRS: usize = 4;
 /// configurations that keep linear couplings (the tool's orientation held,
 /// [`crate::clearance_oracle::tool_couplings`]): one joint per coupling follows the others
 /// (`q = offset + M q_free`), so every straight edge of the search, and so the rest-to-rest
-/// motion along it, keeps the couplings exactly; a configuration whose dependent joints
+/// motion along it, keeps the couplings (up to rounding, ~1e-16 rad); a configuration whose dependent joints
 /// leave their limits reads as `-inf` (the limits are convex, so an edge between two
 /// configurations within them stays within them).
 #[derive(Debug, Clone)]
@@ -130,8 +130,9 @@ impl<'a> ArmSpace<'a> {
                 return None;
             }
             let p = (0..n).rev().find(|&j| rows[r][j].abs() >= largest)?;
-            let inv = 1.0 / rows[r][p];
-            rows[r].iter_mut().for_each(|x| *x *= inv);
+            let pivot = rows[r][p];
+            rows[r].iter_mut().for_each(|x| *x /= pivot);
+            rows[r][p] = 1.0;
             for o in 0..rows.len() {
                 if o != r && rows[o][p] != 0.0 {
                     let f = rows[o][p];
@@ -140,6 +141,7 @@ impl<'a> ArmSpace<'a> {
                         .iter_mut()
                         .zip(&pivot_row)
                         .for_each(|(x, y)| *x -= f * y);
+                    rows[o][p] = 0.0;
                 }
             }
             pivots.push(p);
@@ -226,6 +228,10 @@ impl<'a> ArmSpace<'a> {
     /// The joint angles (rad) of scaled coordinates `u` (m).
     #[must_use]
     pub fn to_angles(&self, u: &[f64]) -> Vec<f64> {
+        if self.dependent.is_empty() {
+            // Every joint free (the map is the identity): as before the held spaces.
+            return u.iter().zip(&self.scale).map(|(u, s)| u / s).collect();
+        }
         self.offset
             .iter()
             .zip(&self.map)
@@ -529,6 +535,11 @@ mod tests {
         let mut shifted = twice.clone();
         shifted[2].offset += 1.0;
         assert!(ArmSpace::held(&model, &shifted).is_none());
+        // Nearly dependent (a pivot of 1e-12 against coefficients of 1): the elimination
+        // would make a joint follow the others with factors of 1e12; none.
+        let mut nearly = twice.clone();
+        nearly[2].coefficients[0] += 1e-12;
+        assert!(ArmSpace::held(&model, &nearly).is_none());
         let short = vec![LinearCoupling::new(vec![1.0, 1.0], 0.0).unwrap()];
         assert!(ArmSpace::held(&model, &short).is_none());
         // No couplings: every joint free, the same coordinates as the free space.

@@ -100,6 +100,10 @@ pub struct JsonReport {
     /// absent when the scenario's planner's tool-point path was used.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub planner_used: Option<String>,
+    /// The route whose verified `optimal` motion a faster one replaced
+    /// ([`crate::run::Outcome::replaced`]): its name and total time; absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub replaced_route: Option<JsonReplacedRoute>,
     /// Tool path `[[x, y, z], ...]` (length unit).
     pub path: Vec<[f64; 3]>,
     /// Joint angles at every path point `[[q1..qN], ...]` (angle unit).
@@ -447,6 +451,15 @@ fn finding_json(finding: &Finding, f: &Format) -> JsonFailure {
     out
 }
 
+/// The route a faster motion replaced ([`JsonReport::replaced_route`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct JsonReplacedRoute {
+    /// Its name ([`crate::run::PlannerUsed::name`]).
+    pub planner_used: String,
+    /// Its motion's total time (s).
+    pub total_time: f64,
+}
+
 /// Builds the JSON report of an outcome.
 #[must_use]
 pub fn json(o: &Outcome) -> JsonReport {
@@ -481,6 +494,10 @@ pub fn json(o: &Outcome) -> JsonReport {
         // their keys.
         planner_used: (!matches!(o.planner_used, PlannerUsed::ToolPoint(_)))
             .then(|| o.planner_used.name()),
+        replaced_route: o.replaced.map(|r| JsonReplacedRoute {
+            planner_used: r.planner_used.name(),
+            total_time: time(r.total),
+        }),
         path: o.path.iter().map(|&p| f.point_number(p)).collect(),
         joints: o
             .joints

@@ -336,6 +336,19 @@ pub struct Outcome {
     pub whole_arm: bool,
     /// Which planner produced the plan.
     pub planner_used: PlannerUsed,
+    /// The route whose verified `optimal` motion this plan's replaced because the held
+    /// joint-space route's was faster ([`ROUTE_COMPARISON_RATIO`]); `None` otherwise.
+    pub replaced: Option<ReplacedRoute>,
+}
+
+/// A route whose verified motion [`plan`] replaced with a faster one
+/// ([`Outcome::replaced`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReplacedRoute {
+    /// The route.
+    pub planner_used: PlannerUsed,
+    /// Its motion's total time (s).
+    pub total: f64,
 }
 
 /// Which planner produced a plan's path.
@@ -347,8 +360,9 @@ pub enum PlannerUsed {
     /// A planner among the whole arm's tool-space fields ([`ToolSpaceArm`]), tool orientation
     /// held on one branch.
     ToolSpaceArm(PlannerMethod),
-    /// RRT-Connect over joint angles with the whole arm ([`crate::joint_plan`]), the tool
-    /// free to tilt between the ends.
+    /// RRT-Connect over joint angles with the whole arm ([`crate::joint_plan`]), the path's
+    /// tool free to tilt between the ends (`optimal` motion still holds it where the task
+    /// does: it moves the path's points onto the tool's couplings).
     JointSpace,
     /// RRT-Connect over the joint angles that hold the tool's orientation (the task's
     /// `tool`), with the whole arm ([`crate::joint_plan::plan_held_joint_space`]).
@@ -894,11 +908,84 @@ fn end_configurations(
         .collect()
 }
 
+/// Above this ratio of an `optimal` motion's total to the physical lower bound of its ends
+/// (the slowest joint's time-optimal rest-to-rest time under all its limits, the jerk limit
+/// included: [`quintic::rest_to_rest::limited_common_time`]), [`plan`] also times the held
+/// joint-space route's path ([`faster_held_route`]): within 10 % of the bound no other route
+/// can gain much.
+pub const ROUTE_COMPARISON_RATIO: f64 = 1.1;
+
+/// Seeds of the held joint-space search that [`faster_held_route`] tries (`planner.rrt.seed`
+/// plus multiples of [`crate::joint_plan::MAX_END_PAIRS`], so that no two tries share a
+/// run's seed): each draws another path, and the optimiser's result depends on which way
+/// round the obstacle the path goes.
+pub const ROUTE_COMPARISON_SEEDS: u64 = 2;
+
+/// Where a verified `optimal` motion on a tool-space route (the paper's arm, the tool held,
+/// not a tour leg's vertical parts) is more than [`ROUTE_COMPARISON_RATIO`] times its lower
+/// bound, the held joint-space route's motion ([`plan_joint_route`], [`ROUTE_COMPARISON_SEEDS`]
+/// seeds) that verifies and is faster, the fastest of them; `None` otherwise. The optimiser
+/// is local: the tool-space planners' paths and the joint-space search's can lead it round
+/// the obstacle on different sides.
+fn faster_held_route(
+    (scenario, robot, spec, model): (
+        &Scenario,
+        &Robot,
+        &crate::scenario::RobotSpec,
+        &ArmModel<'_>,
+    ),
+    tolerance: f64,
+    verticals: Verticals,
+    outcome: &Outcome,
+    clock_fired: &Cell<bool>,
+) -> Option<Attempt> {
+    if scenario.timing.motion != Motion::Optimal
+        || !verticals.none()
+        || !scenario.task.tool.hold
+        || robot.pitch_yaw().is_none()
+        || !outcome.verified()
+    {
+        return None;
+    }
+    let total = outcome.timing.total();
+    let (first, last) = (outcome.joints.first()?, outcome.joints.last()?);
+    let bound = quintic::rest_to_rest::limited_common_time(first, last, &spec.limits).ok()?;
+    if bound.is_nan() || bound <= 0.0 || total <= ROUTE_COMPARISON_RATIO * bound {
+        return None;
+    }
+    let mut best: Option<Attempt> = None;
+    for k in 0..ROUTE_COMPARISON_SEEDS {
+        let seed = scenario
+            .planner
+            .rrt
+            .seed
+            .wrapping_add(k * crate::joint_plan::MAX_END_PAIRS as u64);
+        let Ok(Some(b)) = plan_joint_route(
+            scenario,
+            robot,
+            spec,
+            model,
+            tolerance,
+            true,
+            seed,
+            clock_fired,
+        ) else {
+            continue;
+        };
+        let to_beat = best.as_ref().map_or(total, |x| x.timing.total());
+        if b.verified() && b.timing.total() < to_beat {
+            best = Some(b);
+        }
+    }
+    best
+}
+
 /// The joint-space route ([`crate::joint_plan`]): an RRT-Connect run over the whole arm's
 /// configurations between the allowed end configurations, executed and verified; `None` when
 /// no run reaches the goal. With `hold`, the run searches only the configurations that keep
 /// the tool's orientation ([`plan_held_joint_space`] with [`tool_couplings`] of each start).
-/// `time_limited` is set when the wall-clock safety net stopped a run.
+/// `seed` seeds the search (`planner.rrt.seed` on the route itself). `time_limited` is set
+/// when the wall-clock safety net stopped a run.
 #[allow(clippy::too_many_arguments)]
 fn plan_joint_route(
     scenario: &Scenario,
@@ -907,6 +994,7 @@ fn plan_joint_route(
     model: &ArmModel<'_>,
     tolerance: f64,
     hold: bool,
+    seed: u64,
     time_limited: &Cell<bool>,
 ) -> Result<Option<Attempt>, PipelineError> {
     let space = ArmSpace::new(model);
@@ -920,11 +1008,11 @@ fn plan_joint_route(
             &couplings_of,
             &starts,
             &goals,
-            rrt.seed,
+            seed,
             rrt.time_budget_s,
         )?
     } else {
-        plan_joint_space(&space, &starts, &goals, rrt.seed, rrt.time_budget_s)?
+        plan_joint_space(&space, &starts, &goals, seed, rrt.time_budget_s)?
     };
     time_limited.set(time_limited.get() | search.time_limited);
     let Some(plan) = search.plan else {
@@ -1199,6 +1287,12 @@ fn branch_name(b: Branch) -> String {
 ///    the tool free to tilt on the way ([`PlannerUsed::JointSpace`]); the joint path is
 ///    densified in joint space to the path tolerance, timed and verified.
 ///    [`Outcome::planner_used`] says which route won.
+/// 5. With `motion = "optimal"` (the paper's arm, the tool held), a verified motion of step 2
+///    or 3 more than [`ROUTE_COMPARISON_RATIO`] times the lower bound of its ends is compared
+///    with the held joint-space route's ([`ROUTE_COMPARISON_SEEDS`] searches): the optimiser
+///    is local, and a path round the other side of an obstacle can lead it to a much faster
+///    motion. The faster verified motion is kept; [`Outcome::replaced`] names the route it
+///    replaced.
 ///
 /// Every attempt inserts waypoints where the joint-space line between waypoints strays
 /// beyond the tolerance (what rest-to-rest motion follows; the paper's scenarios stay within
@@ -1339,9 +1433,26 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
         path_deviation: a.deviation,
         whole_arm: planner_used.is_whole_arm(),
         planner_used,
+        replaced: None,
     };
     let branches = branches(scenario, &robot);
     let tolerance = scenario.planner.path_tolerance_or_default();
+    // A verified tool-space route, or the held joint-space route's motion where that is
+    // faster ([`faster_held_route`]).
+    let conclude = |a: Attempt, used: PlannerUsed| -> Outcome {
+        let outcome = finish(a, used);
+        let context = (scenario, &robot, spec, &model);
+        match faster_held_route(context, tolerance, verticals, &outcome, &clock_fired) {
+            Some(b) => Outcome {
+                replaced: Some(ReplacedRoute {
+                    planner_used: used,
+                    total: outcome.timing.total(),
+                }),
+                ..finish(b, PlannerUsed::JointSpaceHeld)
+            },
+            None => outcome,
+        }
+    };
     let raised = if verticals.none() {
         scenario.clone()
     } else {
@@ -1404,7 +1515,7 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
         );
         match attempt {
             Ok(a) if a.verified() => {
-                return Ok(finish(a, PlannerUsed::ToolPoint(scenario.planner.method)));
+                return Ok(conclude(a, PlannerUsed::ToolPoint(scenario.planner.method)));
             }
             other => {
                 collided |= other
@@ -1446,7 +1557,7 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
                     );
                     match attempt {
                         Ok(a) if a.verified() => {
-                            return Ok(finish(a, PlannerUsed::ToolSpaceArm(method)));
+                            return Ok(conclude(a, PlannerUsed::ToolSpaceArm(method)));
                         }
                         Ok(a) if !a.verification.collision_free() => {}
                         _ => break,
@@ -1479,6 +1590,7 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
             if hold && !can_hold {
                 continue;
             }
+            let seed = scenario.planner.rrt.seed;
             if let Ok(Some(a)) = plan_joint_route(
                 scenario,
                 &robot,
@@ -1486,6 +1598,7 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
                 &model,
                 tolerance,
                 hold,
+                seed,
                 &clock_fired,
             ) && a.verified()
             {

@@ -149,7 +149,14 @@ pub fn motion_line(o: &Outcome) -> String {
 /// [`display::TIME_LIMIT_STOP`] when the wall-clock safety net stopped a planner run.
 #[must_use]
 pub fn planner_line(o: &Outcome) -> String {
-    let line = planner_words(o);
+    let mut line = planner_words(o);
+    if let Some(r) = o.replaced {
+        line.push_str(&format!(
+            "; in place of {}, whose optimal motion took {}",
+            r.planner_used.name(),
+            display::time(r.total)
+        ));
+    }
     match display::stop_reason(&o.planner.plan.stats) {
         Some(reason) => format!("{line}; {reason}"),
         None => line,

@@ -532,8 +532,11 @@ fn spline_timing(
 /// knots and the spline.
 ///
 /// # Errors
-/// [`TimingError::Quintic`] when the optimiser cannot start (a coupling broken at a
-/// waypoint, no certified seed) or rejects its input.
+/// [`TimingError::Quintic`] when the optimiser cannot start (a coupling broken at the first
+/// or the last waypoint, no certified seed) or rejects its input. Interior waypoints that
+/// break a coupling (a path from the joint-space route that let the tool tilt) are moved onto
+/// the couplings first; the motion then holds the tool where `smooth` through the original
+/// waypoints would not, and may be slower than it.
 pub fn optimal_path(
     spec: &TimingSpec,
     joints: &[Vec<f64>],

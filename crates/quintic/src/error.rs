@@ -169,7 +169,8 @@ pub enum QuinticError {
         /// Number of waypoints given.
         waypoints: usize,
     },
-    /// A waypoint breaks a linear coupling between joints.
+    /// A waypoint breaks a linear coupling between joints (in [`crate::optimal`], the first
+    /// or the last: interior ones are moved onto the couplings).
     #[error(
         "waypoint {waypoint} breaks coupling {coupling}: residual {residual} rad, tolerance {tolerance} rad"
     )]

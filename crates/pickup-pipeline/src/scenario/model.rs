@@ -192,7 +192,9 @@ pub struct ToolSpec {
     /// yaw (its analytic IK needs them).
     pub constrain_approach: bool,
     /// Whether the orientation is held along the whole motion (`hold = true`, the default);
-    /// `false` frees it between the ends (for `motion = "optimal"` and the joint-space route).
+    /// `false` frees it between the ends (for `motion = "optimal"`, and the joint-space route
+    /// then searches all five joints at once). With `true` the joint-space route searches the
+    /// held configurations first, and lets the tool tilt only where that finds nothing.
     pub hold: bool,
 }
 

@@ -156,6 +156,7 @@ pub fn join(
             whole_arm,
             // The legs name their own planners (the tour report); the joined motion has none.
             planner_used: crate::run::PlannerUsed::ToolPoint(method),
+            replaced: None,
         },
         segment_leg,
     })

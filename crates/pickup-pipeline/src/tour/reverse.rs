@@ -94,6 +94,7 @@ pub fn reverse(o: &Outcome) -> Result<Outcome, String> {
         path_deviation,
         whole_arm: o.whole_arm,
         planner_used: o.planner_used,
+        replaced: o.replaced,
     })
 }
 

@@ -9,8 +9,9 @@ mod checklist;
 use std::path::PathBuf;
 
 use glam::DVec3;
-use pickup_pipeline::run::{Outcome, plan};
-use pickup_pipeline::scenario::{Motion, Obstacle, load};
+use pickup_pipeline::run::{Outcome, PlannerUsed, ROUTE_COMPARISON_RATIO, plan};
+use pickup_pipeline::scenario::{self, Motion, Obstacle, load};
+use pickup_pipeline::{report, summary};
 
 /// Issue 9's goal for experiment 2 (s): ahead of Drake's 2.307 s.
 const EXP2_GOAL_S: f64 = 2.30;
@@ -120,6 +121,8 @@ fn experiment_2_optimal_is_verified_within_the_goal_with_the_tool_vertical() {
     assert!((goal - o.scenario.task.goal).length() < 1e-9);
     assert_orientation_held(&o);
     assert_tool_clear(&o);
+    // Within 1 % of the bound: no other route is compared.
+    assert!(o.replaced.is_none(), "{:?}", o.replaced);
     // Never slower than smooth through the planner's path.
     let smooth = plan_with("general-obstacle.toml", Motion::Smooth);
     assert!(total <= smooth.trajectory.total_duration());
@@ -191,4 +194,72 @@ fn a_seed_within_the_margin_is_restored_and_optimal_applies() {
     );
     assert!(a < b, "optimal {a} s vs smooth {b} s");
     eprintln!("seed 36: optimal (restored) {a:.4} s, smooth {b:.4} s");
+}
+
+/// A tall pole between the base and the tool's line (arm study, seed 48; elbow-up): the
+/// whole-arm tool-space route verifies, but its `optimal` motion goes round the pole the long
+/// way, more than `ROUTE_COMPARISON_RATIO` times the bound of its ends.
+const POLE_SCENE: &str = "[units]\nlength = \"cm\"\n[robot]\npreset = \"paper-5dof\"\nlink_radius = 1\n\
+[task]\nbranch = \"elbow-up\"\nstart = [33.3275, 15.2470, 11.1729]\ngoal = [30.1069, -15.7441, 11.2276]\n\
+[[obstacles]]\nshape = \"cylinder\"\ncenter = [22.4760, -0.5962, 21.9824]\nradius = 1.5337\nheight = 43.9649\n\
+[planner]\nmethod = \"improved-apf\"\nmode = \"spatial\"\nstep = 2\n[timing]\nmethod = \"exact\"\n\
+motion = \"optimal\"\n[output]\nsample_rate = 100\n";
+
+#[test]
+fn a_slow_optimal_motion_is_replaced_by_the_faster_held_joint_space_route() {
+    let s = scenario::parse(POLE_SCENE, "pole.toml", "pole").expect("valid");
+    let o = plan(&s).expect("plans");
+    assert!(o.verified(), "{:?}", o.verification.violations(s.units));
+    assert!(o.timing.fallback.is_none(), "{:?}", o.timing.fallback);
+    assert_eq!(o.planner_used, PlannerUsed::JointSpaceHeld);
+    let replaced = o
+        .replaced
+        .expect("the tool-space route's motion was replaced");
+    assert!(
+        matches!(
+            replaced.planner_used,
+            PlannerUsed::ToolPoint(_) | PlannerUsed::ToolSpaceArm(_)
+        ),
+        "{replaced:?}"
+    );
+    let total = o.trajectory.total_duration();
+    assert!(total < replaced.total, "{total} vs {replaced:?}");
+    // The replaced motion was slow against the bound of these ends (one elbow-up solution
+    // per end, so the replaced route's ends too): each joint's time-optimal rest-to-rest
+    // time under its limits, written out here (no jerk limit: the bang-bang time).
+    let limits = &s.robot.as_ref().unwrap().limits;
+    let (first, last) = (&o.joints[0], o.joints.last().unwrap());
+    let bound = first
+        .iter()
+        .zip(last)
+        .zip(limits)
+        .map(|((a, b), l)| {
+            let d = (b - a).abs();
+            let (v, acc) = (l.velocity, l.acceleration);
+            if d <= v * v / acc {
+                2.0 * (d / acc).sqrt()
+            } else {
+                d / v + v / acc
+            }
+        })
+        .fold(0.0_f64, f64::max);
+    assert!(
+        replaced.total > ROUTE_COMPARISON_RATIO * bound,
+        "{replaced:?} vs {bound}"
+    );
+    assert!(total >= bound, "{total} s beats physics ({bound} s)");
+    assert_orientation_held(&o);
+    // The report and the console say what was replaced.
+    let json = serde_json::to_value(report::json(&o)).expect("json");
+    assert_eq!(
+        json["planner_used"],
+        "rrt-connect (whole arm, joint space, tool held)"
+    );
+    assert_eq!(
+        json["replaced_route"]["planner_used"],
+        replaced.planner_used.name().as_str()
+    );
+    let line = summary::planner_line(&o);
+    assert!(line.contains("in place of"), "{line}");
+    eprintln!("{line}; total {total:.4} s, bound {bound:.4} s");
 }
