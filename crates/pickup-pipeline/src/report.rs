@@ -95,7 +95,8 @@ pub struct JsonReport {
     pub units: JsonUnits,
     /// Planner summary.
     pub planner: JsonPlanner,
-    /// Which planner produced the path when the whole arm was replanned
+    /// Which planner produced the path when the whole arm was replanned or the held
+    /// joint-space route's motion replaced a slower one
     /// ([`crate::run::PlannerUsed::name`], e.g. `rrt-connect (whole arm, joint space)`);
     /// absent when the scenario's planner's tool-point path was used.
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -331,8 +331,9 @@ pub struct Outcome {
     /// planned path (m): see [`path_deviation`].
     pub path_deviation: f64,
     /// Whether the path was planned with the whole arm (its tool-space fields,
-    /// [`ToolSpaceArm`], or in joint space) because the tool-only path's motion collided on
-    /// every allowed branch.
+    /// [`ToolSpaceArm`], or in joint space): because the tool-only path's motion collided on
+    /// every allowed branch, or because the held joint-space route's motion was faster
+    /// ([`Outcome::replaced`]).
     pub whole_arm: bool,
     /// Which planner produced the plan.
     pub planner_used: PlannerUsed,
@@ -908,11 +909,11 @@ fn end_configurations(
         .collect()
 }
 
-/// Above this ratio of an `optimal` motion's total to the physical lower bound of its ends
-/// (the slowest joint's time-optimal rest-to-rest time under all its limits, the jerk limit
-/// included: [`quintic::rest_to_rest::limited_common_time`]), [`plan`] also times the held
-/// joint-space route's path ([`faster_held_route`]): within 10 % of the bound no other route
-/// can gain much.
+/// Above this ratio of an `optimal` motion's total to the physical lower bound (the slowest
+/// joint's time-optimal rest-to-rest time under all its limits, the jerk limit included:
+/// [`quintic::rest_to_rest::limited_common_time`], the least over the end configurations
+/// the task allows), [`plan`] also times the held joint-space route's path
+/// ([`faster_held_route`]): within 10 % of the bound no route can gain more than 10 %.
 pub const ROUTE_COMPARISON_RATIO: f64 = 1.1;
 
 /// Seeds of the held joint-space search that [`faster_held_route`] tries (`planner.rrt.seed`
@@ -924,7 +925,8 @@ pub const ROUTE_COMPARISON_SEEDS: u64 = 2;
 /// Where a verified `optimal` motion on a tool-space route (the paper's arm, the tool held,
 /// not a tour leg's vertical parts) is more than [`ROUTE_COMPARISON_RATIO`] times its lower
 /// bound, the held joint-space route's motion ([`plan_joint_route`], [`ROUTE_COMPARISON_SEEDS`]
-/// seeds) that verifies and is faster, the fastest of them; `None` otherwise. The optimiser
+/// seeds) that verifies and is faster, the fastest of them; `None` otherwise. (A motion
+/// that fell back to `smooth` counts with its own total, on either side.) The optimiser
 /// is local: the tool-space planners' paths and the joint-space search's can lead it round
 /// the obstacle on different sides.
 fn faster_held_route(
@@ -948,8 +950,20 @@ fn faster_held_route(
         return None;
     }
     let total = outcome.timing.total();
+    // The least bound over the end configurations any route may take (the outcome's own
+    // among them), so that a route ending on another branch is not ruled out by this one's.
+    let space = ArmSpace::new(model);
+    let starts = end_configurations(scenario, robot, &space, scenario.task.start);
+    let goals = end_configurations(scenario, robot, &space, scenario.task.goal);
     let (first, last) = (outcome.joints.first()?, outcome.joints.last()?);
-    let bound = quintic::rest_to_rest::limited_common_time(first, last, &spec.limits).ok()?;
+    let bound = std::iter::once((first, last))
+        .chain(
+            starts
+                .iter()
+                .flat_map(|s| goals.iter().map(move |g| (s, g))),
+        )
+        .filter_map(|(s, g)| quintic::rest_to_rest::limited_common_time(s, g, &spec.limits).ok())
+        .fold(f64::INFINITY, f64::min);
     if bound.is_nan() || bound <= 0.0 || total <= ROUTE_COMPARISON_RATIO * bound {
         return None;
     }
@@ -1450,7 +1464,12 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
                 }),
                 ..finish(b, PlannerUsed::JointSpaceHeld)
             },
-            None => outcome,
+            None => {
+                // The comparison's searches count for the clock's flag too.
+                let mut outcome = outcome;
+                outcome.planner.plan.stats.time_limited |= clock_fired.get();
+                outcome
+            }
         }
     };
     let raised = if verticals.none() {

@@ -152,7 +152,7 @@ pub fn planner_line(o: &Outcome) -> String {
     let mut line = planner_words(o);
     if let Some(r) = o.replaced {
         line.push_str(&format!(
-            "; in place of {}, whose optimal motion took {}",
+            "; in place of {}, whose motion took {}",
             r.planner_used.name(),
             display::time(r.total)
         ));

@@ -217,7 +217,8 @@ fn bang_bang_unchecked(distance: f64, limits: &Limits) -> f64 {
 /// - neither: `4 (|D| / (2 jmax))^(1/3)`.
 ///
 /// No motion within the limits is shorter, so this is the tighter lower bound where a jerk
-/// limit applies (at least [`bang_bang_time`], equal to it as `jmax` grows).
+/// limit applies (at least [`bang_bang_time`], equal to it as `jmax` grows; where the
+/// limits' products leave the range of `f64`, the bang-bang time).
 ///
 /// # Errors
 /// As [`bang_bang_time`] (naming `limited_time`).
@@ -233,6 +234,17 @@ pub fn limited_time(distance: f64, limits: &Limits) -> Result<f64, QuinticError>
 }
 
 fn limited_unchecked(distance: f64, limits: &Limits) -> f64 {
+    let bang_bang = bang_bang_unchecked(distance, limits);
+    if limits.jerk.is_none() {
+        return bang_bang;
+    }
+    // Products of limits far outside any robot's (1e-300, 1e300) can underflow or overflow
+    // on the way and give a time below the bang-bang one, which is a bound in any case.
+    let t = double_s_unchecked(distance, limits);
+    if t >= bang_bang { t } else { bang_bang }
+}
+
+fn double_s_unchecked(distance: f64, limits: &Limits) -> f64 {
     let Some(j) = limits.jerk else {
         return bang_bang_unchecked(distance, limits);
     };
@@ -518,6 +530,16 @@ mod tests {
                 let (below, above) = (edge * (1.0 - 1e-9), edge * (1.0 + 1e-9));
                 let jump = limited_time(above, &l).unwrap() - limited_time(below, &l).unwrap();
                 assert!(jump.abs() < 1e-6, "{v} {a} {j} at {edge}: {jump}");
+            }
+        }
+        // Limits whose products underflow never give less than the bang-bang time.
+        let tiny = Limits::new(1e-300, 1e-300)
+            .unwrap()
+            .with_jerk(1e-300)
+            .unwrap();
+        for d in [1e-300, 1.0, 1e300] {
+            if let Ok(t) = limited_time(d, &tiny) {
+                assert!(t >= bang_bang_time(d, &tiny).unwrap(), "{d}: {t}");
             }
         }
         // A very large jerk limit gives the bang-bang time.

@@ -262,4 +262,10 @@ fn a_slow_optimal_motion_is_replaced_by_the_faster_held_joint_space_route() {
     let line = summary::planner_line(&o);
     assert!(line.contains("in place of"), "{line}");
     eprintln!("{line}; total {total:.4} s, bound {bound:.4} s");
+    assert!(o.whole_arm);
+    assert!(!o.planner.plan.stats.time_limited);
+    // Same seed, same choice and motion.
+    let again = plan(&s).expect("plans");
+    assert_eq!(again.replaced, o.replaced);
+    assert_eq!(again.joints, o.joints);
 }
