@@ -127,6 +127,17 @@ pub struct JsonReport {
     /// `total_time / lower_bound_time` (`>= 1`); absent when the bound is 0.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lower_bound_ratio: Option<f64>,
+    /// With a jerk limit (`robot.max_jerk`), the tighter bound: the slowest joint's
+    /// time-optimal rest-to-rest time under its velocity, acceleration and jerk limits
+    /// ([`summary::jerk_lower_bound`], s); absent without a jerk limit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jerk_lower_bound_time: Option<f64>,
+    /// The joint that sets [`JsonReport::jerk_lower_bound_time`] (1-based).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jerk_lower_bound_joint: Option<usize>,
+    /// `total_time / jerk_lower_bound_time` (`>= 1`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub jerk_lower_bound_ratio: Option<f64>,
     /// Per segment.
     pub segments: Vec<JsonSegment>,
     /// Optimised total (s).
@@ -472,6 +483,7 @@ pub fn json(o: &Outcome) -> JsonReport {
     let time = display::time_number;
     let times = |h: &[f64]| h.iter().map(|&h| time(h)).collect::<Vec<_>>();
     let bound = summary::lower_bound(o);
+    let jerk_bound = summary::jerk_lower_bound(o);
     JsonReport {
         scenario: s.name.clone(),
         description: s.description.clone(),
@@ -511,6 +523,11 @@ pub fn json(o: &Outcome) -> JsonReport {
         lower_bound_time: bound.map(|b| time(b.time)),
         lower_bound_joint: bound.map(|b| b.joint + 1),
         lower_bound_ratio: bound
+            .and_then(|b| b.ratio(total))
+            .map(display::ratio_number),
+        jerk_lower_bound_time: jerk_bound.map(|b| time(b.time)),
+        jerk_lower_bound_joint: jerk_bound.map(|b| b.joint + 1),
+        jerk_lower_bound_ratio: jerk_bound
             .and_then(|b| b.ratio(total))
             .map(display::ratio_number),
         segments: o

@@ -121,7 +121,29 @@ pub fn lower_bound(o: &Outcome) -> Option<LowerBound> {
     best
 }
 
-/// The motion's line: its name, the total, the lower bound and the ratio to it.
+/// The tighter lower bound where the robot has a jerk limit: the slowest joint's
+/// time-optimal rest-to-rest time under its velocity, acceleration and jerk limits (the
+/// double-S profile, [`quintic::rest_to_rest::limited_time`]); `None` without a jerk limit
+/// (then it is [`lower_bound`]) or where [`lower_bound`] is `None`.
+#[must_use]
+pub fn jerk_lower_bound(o: &Outcome) -> Option<LowerBound> {
+    let limits = &o.scenario.robot.as_ref()?.limits;
+    if limits.iter().all(|l| l.jerk.is_none()) {
+        return None;
+    }
+    let (first, last) = (o.joints.first()?, o.joints.last()?);
+    let mut best: Option<LowerBound> = None;
+    for (joint, ((&a, &b), l)) in first.iter().zip(last).zip(limits).enumerate() {
+        let time = quintic::rest_to_rest::limited_time(b - a, l).ok()?;
+        if best.is_none_or(|x| time > x.time) {
+            best = Some(LowerBound { time, joint });
+        }
+    }
+    best
+}
+
+/// The motion's line: its name, the total, the lower bound and the ratio to it (and the
+/// bound with the jerk limit where there is one).
 #[must_use]
 pub fn motion_line(o: &Outcome) -> String {
     let total = o.timing.total();
@@ -131,17 +153,29 @@ pub fn motion_line(o: &Outcome) -> String {
         Some(_) => "smooth (in place of optimal)",
         None => o.scenario.timing.motion.name(),
     };
-    match lower_bound(o) {
+    let ratio = |b: LowerBound| {
+        b.ratio(total)
+            .map_or_else(|| display::NOT_A_NUMBER.into(), display::ratio)
+    };
+    let line = match lower_bound(o) {
         Some(b) => format!(
             "motion {name}: total {}; lower bound {} (joint {}'s bang-bang rest-to-rest time \
              from start to goal), total / bound {}",
             display::time(total),
             display::time(b.time),
             b.joint + 1,
-            b.ratio(total)
-                .map_or_else(|| display::NOT_A_NUMBER.into(), display::ratio)
+            ratio(b)
         ),
-        None => format!("motion {name}: total {}", display::time(total)),
+        None => return format!("motion {name}: total {}", display::time(total)),
+    };
+    match jerk_lower_bound(o) {
+        Some(j) => format!(
+            "{line}; with the jerk limit {} (joint {}), total / bound {}",
+            display::time(j.time),
+            j.joint + 1,
+            ratio(j)
+        ),
+        None => line,
     }
 }
 

@@ -3,6 +3,7 @@
 //! checks reported by `validate` first, at the key and line that cause it.
 
 use crate::support::*;
+use test_support::paper;
 
 const BASE: &str = "[units]\nlength = \"cm\"\n[robot]\npreset = \"paper-5dof\"\n[task]\nstart = [59, 0, 15]\ngoal = [45, 20, 0]\n";
 
@@ -287,7 +288,57 @@ fn jerk_limits_bind_smooth_and_rest_to_rest_motion_and_are_verified() {
             "{motion}: jerk ratio {ratio}"
         );
         assert_eq!(j["verification"]["verified"], true);
+        // The tighter bound with the jerk limit: at least the bang-bang one, at most the
+        // jerk-limited quintic's single piece from start to goal (each joint
+        // max(15 d / 8 v, sqrt(10 d / (sqrt 3 a)), cbrt(60 d / j)), Table 1 and the file's
+        // jerk written out here), and at most the total; the ratio is total over it.
+        let f = |v: &serde_json::Value| v.as_f64().expect("number");
+        let bound = f(&j["jerk_lower_bound_time"]);
+        assert!(bound >= f(&j["lower_bound_time"]), "{motion}: {bound}");
+        assert!(bound <= total, "{motion}: {bound} vs {total}");
+        let joints = j["joints"].as_array().expect("joints");
+        let end =
+            |k: usize| -> Vec<f64> { joints[k].as_array().expect("row").iter().map(f).collect() };
+        let (first, last) = (end(0), end(joints.len() - 1));
+        let jerks = [250.0, 250.0, 250.0, 375.0, 375.0];
+        let quintic = (0..5)
+            .map(|k| {
+                let d = (last[k] - first[k]).abs();
+                let (v, a) = (
+                    paper::TABLE1_MAX_VELOCITY_DEG[k],
+                    paper::TABLE1_MAX_ACCELERATION_DEG[k],
+                );
+                (15.0 * d / (8.0 * v))
+                    .max((10.0 * d / (3f64.sqrt() * a)).sqrt())
+                    .max((60.0 * d / jerks[k]).cbrt())
+            })
+            .fold(0.0_f64, f64::max);
+        assert!(bound <= quintic + 1e-4, "{motion}: {bound} vs {quintic}");
+        assert!(
+            (f(&j["jerk_lower_bound_ratio"]) - total / bound).abs() <= 1e-3,
+            "{motion}"
+        );
+        // The console says both bounds.
+        let console = pickup(&[
+            "plan",
+            &scenario_file(&format!("jerk-{motion}"), &text),
+            "--timing",
+            "exact",
+        ]);
+        assert!(
+            console
+                .stdout
+                .contains(&format!("; with the jerk limit {bound:.4} s (joint ")),
+            "{}",
+            console.stdout
+        );
     }
+    // Without a jerk limit, no such bound.
+    let plain = scenario_file("no-jerk", &paper_with_motion("rest-to-rest"));
+    let r = pickup(&["plan", &plain, "--json", "--timing", "exact"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    assert!(r.json().get("jerk_lower_bound_time").is_none());
+    assert!(!r.stdout.contains("with the jerk limit"));
 }
 
 #[test]
