@@ -10,7 +10,8 @@
 //! whether the pipeline's verification passed (and the reason when it did not, or when
 //! `optimal` fell back to `smooth`), the ratio to the lower bound (the slowest joint's
 //! bang-bang rest-to-rest time from start to goal, `summary::lower_bound`, the number the
-//! report gives) and the wall time of the plan.
+//! report gives; with the jerk limit also the ratio to `summary::jerk_lower_bound`, the
+//! double-S time, printed after the table) and the wall time of the plan.
 //!
 //! The summary is over the scenes where all four motions of a variant verified (the same
 //! scenes for every motion), plus the share verified over all scenes. It then checks issue
@@ -36,7 +37,7 @@ use std::time::Instant;
 
 use pickup_pipeline::run;
 use pickup_pipeline::scenario::{Motion, Scenario, TimingMethod, load};
-use pickup_pipeline::summary::lower_bound;
+use pickup_pipeline::summary::{jerk_lower_bound, lower_bound};
 
 use arm_scenes::{KINDS, parse, scene};
 
@@ -65,6 +66,9 @@ struct Plan {
     /// Why it did not verify (or failed), or the fallback's reason; empty otherwise.
     why: String,
     ratio: f64,
+    /// The total over the bound with the jerk limit (`summary::jerk_lower_bound`; NaN
+    /// without a jerk limit).
+    jerk_ratio: f64,
     wall: f64,
     /// `optimal` replaced by `smooth`.
     fallback: bool,
@@ -100,6 +104,9 @@ fn plan_one(base: &Scenario, motion: Motion, jerk: bool) -> (Plan, Vec<Vec<f64>>
             let ratio = lower_bound(&o)
                 .and_then(|b| b.ratio(total))
                 .unwrap_or(f64::NAN);
+            let jerk_ratio = jerk_lower_bound(&o)
+                .and_then(|b| b.ratio(total))
+                .unwrap_or(f64::NAN);
             let verified = o.verified();
             let why = if verified {
                 o.timing
@@ -115,6 +122,7 @@ fn plan_one(base: &Scenario, motion: Motion, jerk: bool) -> (Plan, Vec<Vec<f64>>
                 verified,
                 why,
                 ratio,
+                jerk_ratio,
                 wall,
                 fallback: o.timing.fallback.is_some(),
             };
@@ -126,6 +134,7 @@ fn plan_one(base: &Scenario, motion: Motion, jerk: bool) -> (Plan, Vec<Vec<f64>>
                 verified: false,
                 why: format!("plan failed: {e}"),
                 ratio: f64::NAN,
+                jerk_ratio: f64::NAN,
                 wall,
                 fallback: false,
             },
@@ -354,6 +363,20 @@ fn main() {
         println!(
             "(variant jerk {variant}: totals and ratios over the {} scenes where all four motions verified)",
             common.len()
+        );
+    }
+    // The jerk-limited plans against the tighter bound with the jerk limit.
+    let common: Vec<&SceneResult> = results
+        .iter()
+        .filter(|r| r.plans[1].iter().all(|p| p.verified))
+        .collect();
+    for (m, motion) in MOTIONS.iter().enumerate() {
+        let ratios: Vec<f64> = common.iter().map(|r| r.plans[1][m].jerk_ratio).collect();
+        println!(
+            "jerk limit, {}: total / bound with the jerk limit, median {:.4}, 90th pct {:.4}",
+            motion.name(),
+            pct(&ratios, 0.5),
+            pct(&ratios, 0.9),
         );
     }
     println!();
