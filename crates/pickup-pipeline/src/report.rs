@@ -135,7 +135,7 @@ pub struct JsonReport {
     /// The joint that sets [`JsonReport::jerk_lower_bound_time`] (1-based).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub jerk_lower_bound_joint: Option<usize>,
-    /// `total_time / jerk_lower_bound_time` (`>= 1`).
+    /// `total_time / jerk_lower_bound_time` (`>= 1`); absent when the bound is 0.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub jerk_lower_bound_ratio: Option<f64>,
     /// Per segment.

@@ -85,10 +85,12 @@ pub fn baseline(o: &Outcome) -> Baseline {
     }
 }
 
-/// The physical lower bound of the whole move from the first path point to the last: the
-/// slowest joint's time-optimal rest-to-rest (bang-bang or trapezoid) time,
-/// [`quintic::rest_to_rest::bang_bang_time`]. No motion between the same ends within the
-/// velocity and acceleration limits is faster, whatever the path.
+/// A physical lower bound of the whole move from the first path point to the last: the
+/// slowest joint's time-optimal rest-to-rest time, from [`lower_bound`] (bang-bang or
+/// trapezoid under the velocity and acceleration limits,
+/// [`quintic::rest_to_rest::bang_bang_time`]) or [`jerk_lower_bound`] (double-S under the
+/// jerk limit too, [`quintic::rest_to_rest::limited_time`]). No motion between the same
+/// ends within those limits is faster, whatever the path.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LowerBound {
     /// The bound (s).

@@ -295,6 +295,8 @@ fn jerk_limits_bind_smooth_and_rest_to_rest_motion_and_are_verified() {
         let f = |v: &serde_json::Value| v.as_f64().expect("number");
         let bound = f(&j["jerk_lower_bound_time"]);
         assert!(bound >= f(&j["lower_bound_time"]), "{motion}: {bound}");
+        // Joint 3's 61.9 deg sets it, as it sets the bang-bang bound.
+        assert_eq!(j["jerk_lower_bound_joint"], 3, "{motion}");
         assert!(bound <= total, "{motion}: {bound} vs {total}");
         let joints = j["joints"].as_array().expect("joints");
         let end =
@@ -315,7 +317,7 @@ fn jerk_limits_bind_smooth_and_rest_to_rest_motion_and_are_verified() {
             .fold(0.0_f64, f64::max);
         assert!(bound <= quintic + 1e-4, "{motion}: {bound} vs {quintic}");
         assert!(
-            (f(&j["jerk_lower_bound_ratio"]) - total / bound).abs() <= 1e-3,
+            (f(&j["jerk_lower_bound_ratio"]) - total / bound).abs() <= 5e-4,
             "{motion}"
         );
         // The console says both bounds.
@@ -338,7 +340,17 @@ fn jerk_limits_bind_smooth_and_rest_to_rest_motion_and_are_verified() {
     let r = pickup(&["plan", &plain, "--json", "--timing", "exact"]);
     assert_eq!(r.code, 0, "{}", r.stderr);
     assert!(r.json().get("jerk_lower_bound_time").is_none());
-    assert!(!r.stdout.contains("with the jerk limit"));
+    let console = pickup(&["plan", &plain, "--timing", "exact"]);
+    assert!(
+        console.stdout.contains("motion rest-to-rest: total "),
+        "{}",
+        console.stdout
+    );
+    assert!(
+        !console.stdout.contains("with the jerk limit"),
+        "{}",
+        console.stdout
+    );
 }
 
 #[test]
