@@ -337,7 +337,7 @@ pub struct Outcome {
     pub whole_arm: bool,
     /// Which planner produced the plan.
     pub planner_used: PlannerUsed,
-    /// The route whose verified `optimal` motion this plan's replaced because the held
+    /// The route whose verified `optimal` motion this plan replaced, because the held
     /// joint-space route's was faster ([`ROUTE_COMPARISON_RATIO`]); `None` otherwise.
     pub replaced: Option<ReplacedRoute>,
 }
@@ -923,7 +923,7 @@ pub const ROUTE_COMPARISON_RATIO: f64 = 1.1;
 pub const ROUTE_COMPARISON_SEEDS: u64 = 2;
 
 /// Where a verified `optimal` motion on a tool-space route (the paper's arm, the tool held,
-/// not a tour leg's vertical parts) is more than [`ROUTE_COMPARISON_RATIO`] times its lower
+/// not a tour leg's vertical parts) is more than [`ROUTE_COMPARISON_RATIO`] times the lower
 /// bound, the held joint-space route's motion ([`plan_joint_route`], [`ROUTE_COMPARISON_SEEDS`]
 /// seeds) that verifies and is faster, the fastest of them; `None` otherwise. (A motion
 /// that fell back to `smooth` counts with its own total, on either side.) The optimiser
@@ -1302,7 +1302,8 @@ fn branch_name(b: Branch) -> String {
 ///    densified in joint space to the path tolerance, timed and verified.
 ///    [`Outcome::planner_used`] says which route won.
 /// 5. With `motion = "optimal"` (the paper's arm, the tool held), a verified motion of step 2
-///    or 3 more than [`ROUTE_COMPARISON_RATIO`] times the lower bound of its ends is compared
+///    or 3 more than [`ROUTE_COMPARISON_RATIO`] times the lower bound (the least over the
+///    allowed end configurations, the jerk limit included) is compared
 ///    with the held joint-space route's ([`ROUTE_COMPARISON_SEEDS`] searches): the optimiser
 ///    is local, and a path round the other side of an obstacle can lead it to a much faster
 ///    motion. The faster verified motion is kept; [`Outcome::replaced`] names the route it
