@@ -88,14 +88,23 @@ pub fn limit_ratio(distance: f64, duration: f64, limits: &Limits) -> Result<f64,
 /// the result overflows (a huge distance over tiny limits), [`QuinticError::InvalidLimit`]
 /// for a limit that is not finite and strictly positive.
 pub fn min_duration(distance: f64, limits: &Limits) -> Result<f64, QuinticError> {
+    single_joint(distance, limits, "min_duration", min_duration_unchecked)
+}
+
+/// `time(distance, limits)` with the distance and the limits checked first and the result
+/// checked finite (naming `name` when it overflows): the checks of every single-joint time
+/// here, as [`slowest_joint`] has them for several joints.
+fn single_joint(
+    distance: f64,
+    limits: &Limits,
+    name: &str,
+    time: fn(f64, &Limits) -> f64,
+) -> Result<f64, QuinticError> {
     check_finite(|| "distance".to_string(), distance)?;
     limits.validate()?;
-    let h = min_duration_unchecked(distance, limits);
-    check_finite(
-        || "min_duration (distance / limits overflows)".to_string(),
-        h,
-    )?;
-    Ok(h)
+    let t = time(distance, limits);
+    check_finite(|| format!("{name} (distance / limits overflows)"), t)?;
+    Ok(t)
 }
 
 fn min_duration_unchecked(distance: f64, limits: &Limits) -> f64 {
@@ -182,14 +191,7 @@ fn slowest_joint(
 /// result overflows, [`QuinticError::InvalidLimit`] for a limit that is not finite and
 /// strictly positive.
 pub fn bang_bang_time(distance: f64, limits: &Limits) -> Result<f64, QuinticError> {
-    check_finite(|| "distance".to_string(), distance)?;
-    limits.validate()?;
-    let t = bang_bang_unchecked(distance, limits);
-    check_finite(
-        || "bang_bang_time (distance / limits overflows)".to_string(),
-        t,
-    )?;
-    Ok(t)
+    single_joint(distance, limits, "bang_bang_time", bang_bang_unchecked)
 }
 
 fn bang_bang_unchecked(distance: f64, limits: &Limits) -> f64 {
@@ -223,31 +225,22 @@ fn bang_bang_unchecked(distance: f64, limits: &Limits) -> f64 {
 /// # Errors
 /// As [`bang_bang_time`] (naming `limited_time`).
 pub fn limited_time(distance: f64, limits: &Limits) -> Result<f64, QuinticError> {
-    check_finite(|| "distance".to_string(), distance)?;
-    limits.validate()?;
-    let t = limited_unchecked(distance, limits);
-    check_finite(
-        || "limited_time (distance / limits overflows)".to_string(),
-        t,
-    )?;
-    Ok(t)
+    single_joint(distance, limits, "limited_time", limited_unchecked)
 }
 
 fn limited_unchecked(distance: f64, limits: &Limits) -> f64 {
     let bang_bang = bang_bang_unchecked(distance, limits);
-    if limits.jerk.is_none() {
+    let Some(j) = limits.jerk else {
         return bang_bang;
-    }
+    };
     // Products of limits far outside any robot's (1e-300, 1e300) can underflow or overflow
     // on the way and give a time below the bang-bang one, which is a bound in any case.
-    let t = double_s_unchecked(distance, limits);
+    let t = double_s_unchecked(distance, limits, j);
     if t >= bang_bang { t } else { bang_bang }
 }
 
-fn double_s_unchecked(distance: f64, limits: &Limits) -> f64 {
-    let Some(j) = limits.jerk else {
-        return bang_bang_unchecked(distance, limits);
-    };
+/// The double-S time of [`limited_time`] under `limits` and the jerk limit `j`.
+fn double_s_unchecked(distance: f64, limits: &Limits, j: f64) -> f64 {
     let d = distance.abs();
     if d == 0.0 {
         return 0.0;

@@ -551,27 +551,26 @@ fn onto_couplings(
     tolerance: f64,
 ) -> Result<(Vec<Vec<f64>>, usize), QuinticError> {
     let last = distinct.len() - 1;
-    let breaks = |p: &[f64]| couplings.iter().any(|c| c.residual(p).abs() > tolerance);
-    let moved = (1..last).filter(|&k| breaks(&distinct[k])).count();
-    if moved == 0 {
+    let breaking: Vec<usize> = (1..last)
+        .filter(|&k| {
+            couplings
+                .iter()
+                .any(|c| c.residual(&distinct[k]).abs() > tolerance)
+        })
+        .collect();
+    if breaking.is_empty() {
         return Ok((distinct, 0));
     }
     let null = NullSpace::new(couplings);
-    let start = distinct[0].clone();
-    let points: Vec<Vec<f64>> = distinct
-        .into_iter()
-        .enumerate()
-        .map(|(k, p)| {
-            if k == 0 || k == last || !breaks(&p) {
-                return p;
-            }
-            let mut offset: Vec<f64> = p.iter().zip(&start).map(|(x, s)| x - s).collect();
-            null.project(&mut offset);
-            start.iter().zip(&offset).map(|(s, d)| s + d).collect()
-        })
-        .collect();
+    let mut points = distinct;
+    let start = points[0].clone();
+    for &k in &breaking {
+        let mut offset: Vec<f64> = points[k].iter().zip(&start).map(|(x, s)| x - s).collect();
+        null.project(&mut offset);
+        points[k] = start.iter().zip(&offset).map(|(s, d)| s + d).collect();
+    }
     let (points, _) = distinct_knots(&points, limits)?;
-    Ok((points, moved))
+    Ok((points, breaking.len()))
 }
 
 /// The state (position, velocity, acceleration per joint) of `it` at time `t` (s).
