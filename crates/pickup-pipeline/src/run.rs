@@ -952,9 +952,8 @@ fn faster_held_route(
     let total = outcome.timing.total();
     // The least bound over the end configurations any route may take (the outcome's own
     // among them), so that a route ending on another branch is not ruled out by this one's.
-    let space = ArmSpace::new(model);
-    let starts = end_configurations(scenario, robot, &space, scenario.task.start);
-    let goals = end_configurations(scenario, robot, &space, scenario.task.goal);
+    let ends = joint_route_ends(scenario, robot, model);
+    let (starts, goals) = &ends;
     let (first, last) = (outcome.joints.first()?, outcome.joints.last()?);
     let bound = std::iter::once((first, last))
         .chain(
@@ -980,6 +979,7 @@ fn faster_held_route(
             spec,
             model,
             tolerance,
+            &ends,
             true,
             seed,
             clock_fired,
@@ -994,9 +994,24 @@ fn faster_held_route(
     best
 }
 
+/// The start and the goal configurations the joint-space route may take
+/// ([`end_configurations`] at the task's start and goal).
+type Ends = (Vec<Vec<f64>>, Vec<Vec<f64>>);
+
+/// The [`Ends`] of the task, computed once for every joint-space run and bound that needs
+/// them.
+fn joint_route_ends(scenario: &Scenario, robot: &Robot, model: &ArmModel<'_>) -> Ends {
+    let space = ArmSpace::new(model);
+    (
+        end_configurations(scenario, robot, &space, scenario.task.start),
+        end_configurations(scenario, robot, &space, scenario.task.goal),
+    )
+}
+
 /// The joint-space route ([`crate::joint_plan`]): an RRT-Connect run over the whole arm's
 /// configurations between the allowed end configurations, executed and verified; `None` when
-/// no run reaches the goal. With `hold`, the run searches only the configurations that keep
+/// no run reaches the goal; `ends` are the allowed end configurations
+/// ([`joint_route_ends`]). With `hold`, the run searches only the configurations that keep
 /// the tool's orientation ([`plan_held_joint_space`] with [`tool_couplings`] of each start).
 /// `seed` seeds the search (`planner.rrt.seed` on the route itself). `time_limited` is set
 /// when the wall-clock safety net stopped a run.
@@ -1007,26 +1022,18 @@ fn plan_joint_route(
     spec: &crate::scenario::RobotSpec,
     model: &ArmModel<'_>,
     tolerance: f64,
+    (starts, goals): &Ends,
     hold: bool,
     seed: u64,
     time_limited: &Cell<bool>,
 ) -> Result<Option<Attempt>, PipelineError> {
     let space = ArmSpace::new(model);
-    let starts = end_configurations(scenario, robot, &space, scenario.task.start);
-    let goals = end_configurations(scenario, robot, &space, scenario.task.goal);
     let rrt = &scenario.planner.rrt;
     let search = if hold {
         let couplings_of = |q: &[f64]| tool_couplings(robot, scenario.task.tool, q).ok();
-        plan_held_joint_space(
-            model,
-            &couplings_of,
-            &starts,
-            &goals,
-            seed,
-            rrt.time_budget_s,
-        )?
+        plan_held_joint_space(model, &couplings_of, starts, goals, seed, rrt.time_budget_s)?
     } else {
-        plan_joint_space(&space, &starts, &goals, seed, rrt.time_budget_s)?
+        plan_joint_space(&space, starts, goals, seed, rrt.time_budget_s)?
     };
     time_limited.set(time_limited.get() | search.time_limited);
     let Some(plan) = search.plan else {
@@ -1603,6 +1610,7 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
         // The tool held first where the task asks for it (its orientation kept along the
         // whole motion), then free to tilt.
         let can_hold = scenario.task.tool.hold && robot.pitch_yaw().is_some();
+        let ends = joint_route_ends(scenario, &robot, &model);
         for (hold, used) in [
             (true, PlannerUsed::JointSpaceHeld),
             (false, PlannerUsed::JointSpace),
@@ -1617,6 +1625,7 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
                 spec,
                 &model,
                 tolerance,
+                &ends,
                 hold,
                 seed,
                 &clock_fired,

@@ -111,16 +111,7 @@ impl LowerBound {
 /// quintic rejects the input.
 #[must_use]
 pub fn lower_bound(o: &Outcome) -> Option<LowerBound> {
-    let limits = &o.scenario.robot.as_ref()?.limits;
-    let (first, last) = (o.joints.first()?, o.joints.last()?);
-    let mut best: Option<LowerBound> = None;
-    for (joint, ((&a, &b), l)) in first.iter().zip(last).zip(limits).enumerate() {
-        let time = quintic::rest_to_rest::bang_bang_time(b - a, l).ok()?;
-        if best.is_none_or(|x| time > x.time) {
-            best = Some(LowerBound { time, joint });
-        }
-    }
-    best
+    slowest_joint(o, quintic::rest_to_rest::bang_bang_time)
 }
 
 /// The tighter lower bound where the robot has a jerk limit: the slowest joint's
@@ -133,10 +124,21 @@ pub fn jerk_lower_bound(o: &Outcome) -> Option<LowerBound> {
     if limits.iter().all(|l| l.jerk.is_none()) {
         return None;
     }
+    slowest_joint(o, quintic::rest_to_rest::limited_time)
+}
+
+/// The largest `time(last_j - first_j, limits_j)` over the joints of an outcome's first and
+/// last path points, with the joint; `None` without a robot or path points, or when `time`
+/// rejects a joint's input.
+fn slowest_joint(
+    o: &Outcome,
+    time: fn(f64, &quintic::Limits) -> Result<f64, quintic::QuinticError>,
+) -> Option<LowerBound> {
+    let limits = &o.scenario.robot.as_ref()?.limits;
     let (first, last) = (o.joints.first()?, o.joints.last()?);
     let mut best: Option<LowerBound> = None;
     for (joint, ((&a, &b), l)) in first.iter().zip(last).zip(limits).enumerate() {
-        let time = quintic::rest_to_rest::limited_time(b - a, l).ok()?;
+        let time = time(b - a, l).ok()?;
         if best.is_none_or(|x| time > x.time) {
             best = Some(LowerBound { time, joint });
         }
