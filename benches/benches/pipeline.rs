@@ -3,7 +3,8 @@
 //! paper's GA; verification at 1 kHz), and the arm study's first scenes (`arm_scene_<seed>`,
 //! seeds 0 to 8, three of each kind: a tall pole, a box at upper-arm height, a sphere at the
 //! elbow; exact timing, 100 Hz), whose per-scene times give the median `plan` time of the
-//! whole-arm scenes.
+//! whole-arm scenes; and `Robot::ik_solutions` of a six-joint custom chain (`ik_solutions_six_joint`:
+//! numeric IK from 65 seeds at one point, the cost of each end a custom-chain plan checks).
 #![allow(missing_docs)]
 
 #[path = "../examples/arm_scenes/mod.rs"]
@@ -11,6 +12,8 @@ mod arm_scenes;
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use glam::DVec3;
+use pickup_pipeline::robot::Robot;
 use pickup_pipeline::run;
 use pickup_pipeline::scenario::{self, TimingMethod};
 
@@ -63,5 +66,23 @@ fn arm_scenes(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, pipeline, arm_scenes);
+fn ik_solutions(c: &mut Criterion) {
+    let text = format!(
+        "{}[task]\nstart = [0.4, 0.3, 0.05]\ngoal = [-0.3, 0.45, 0.05]\n",
+        test_support::UR5_SHAPED_ROBOT
+    );
+    let s = scenario::parse(&text, "six.toml", "six").expect("valid");
+    let robot = Robot::from_spec(s.robot.as_ref().expect("robot")).expect("chain");
+    let mut group = c.benchmark_group("pipeline");
+    group.bench_function("ik_solutions_six_joint", |b| {
+        b.iter(|| {
+            let all = robot.ik_solutions(black_box(DVec3::new(-0.3, 0.45, 0.05)), s.task.tool);
+            assert_eq!(all.len(), 8);
+            all.len()
+        });
+    });
+    group.finish();
+}
+
+criterion_group!(benches, pipeline, arm_scenes, ik_solutions);
 criterion_main!(benches);

@@ -707,7 +707,16 @@ fn ik(
                 constrain_approach: !free,
                 hold: true,
             };
+            let all = robot.ik_solutions(target.position, tool);
             match robot.path_ik(&[target.position], tool) {
+                // Every distinct shape numeric IK finds (the first is the path's start).
+                Ok(_) if !all.is_empty() => (
+                    all.into_iter()
+                        .enumerate()
+                        .map(|(k, q)| (q, format!("numeric {}", k + 1), true))
+                        .collect(),
+                    None,
+                ),
                 Ok(q) => (vec![(q[0].clone(), "numeric".into(), true)], None),
                 Err(e) => {
                     let mut r = display::kin_error(&f, &e.source);

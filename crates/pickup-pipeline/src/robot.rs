@@ -33,6 +33,19 @@ pub struct Robot {
     pub link_radius: f64,
 }
 
+/// Where [`Robot::path_ik_on`] starts the path's IK.
+#[derive(Debug, Clone, PartialEq)]
+pub enum IkStart {
+    /// The paper's arm: this branch where it exists within limits at the first point
+    /// (`None`: the first within limits in dh-kin's order); a custom chain: numeric IK from
+    /// its deterministic seeds.
+    Branch(Option<Branch>),
+    /// A configuration at (or near) the first point, e.g. one of
+    /// [`Robot::ik_solutions`]: a custom chain's numeric IK there is seeded with it; the
+    /// paper's arm takes the solution nearest it.
+    Configuration(Vec<f64>),
+}
+
 /// Why the path could not be converted to joint angles.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("path point {index} ({point:?} m) has no joint solution: {source}")]
@@ -119,11 +132,12 @@ impl Robot {
     /// # Errors
     /// [`PathIkError`] naming the first point without a solution and why.
     pub fn path_ik(&self, path: &[DVec3], tool: ToolSpec) -> Result<Vec<Vec<f64>>, PathIkError> {
-        self.path_ik_on(path, tool, None)
+        self.path_ik_on(path, tool, &IkStart::Branch(None))
     }
 
-    /// As [`Robot::path_ik`], starting on `branch` when it is given and exists within limits
-    /// at the first point (the paper's arm; other chains ignore it).
+    /// As [`Robot::path_ik`], starting as `start` says: the paper's arm on a branch when it
+    /// is given and exists within limits at the first point; a custom chain from a
+    /// configuration (numeric IK at the first point seeded with it).
     ///
     /// # Errors
     /// [`PathIkError`] naming the first point without a solution and why.
@@ -131,10 +145,13 @@ impl Robot {
         &self,
         path: &[DVec3],
         tool: ToolSpec,
-        branch: Option<Branch>,
+        start: &IkStart,
     ) -> Result<Vec<Vec<f64>>, PathIkError> {
         let mut out: Vec<Vec<f64>> = Vec::with_capacity(path.len());
-        let mut branch = branch;
+        let (mut branch, seed) = match start {
+            IkStart::Branch(b) => (*b, None),
+            IkStart::Configuration(q) => (None, Some(q.as_slice())),
+        };
         for (index, &point) in path.iter().enumerate() {
             let err = |source| PathIkError {
                 index,
@@ -147,10 +164,11 @@ impl Robot {
                     let solutions = arm.ik(&target).map_err(err)?;
                     // `ik` fails when no branch is within limits, so `pick` finds one; the
                     // limit check below guards that contract anyway.
-                    let picked = pick(&solutions, branch, out.last()).or(solutions.first());
+                    let previous = out.last().map(Vec::as_slice).or(seed);
+                    let picked = pick(&solutions, branch, previous).or(solutions.first());
                     branch = picked.map(|s| s.branch);
                     let chosen = picked.map_or([f64::NAN; 5], |s| s.q);
-                    let q = match out.last() {
+                    let q = match previous {
                         Some(prev) => arm.unwrap_near(&chosen, prev).map_err(err)?,
                         None => chosen,
                     };
@@ -164,7 +182,7 @@ impl Robot {
                         }
                         _ => NumericTarget::position(point),
                     };
-                    numeric_ik(chain, &goal, out.last().map(Vec::as_slice)).map_err(err)?
+                    numeric_ik(chain, &goal, out.last().map(Vec::as_slice).or(seed)).map_err(err)?
                 }
             };
             out.push(q);
@@ -176,39 +194,127 @@ impl Robot {
 /// Restarts of numeric IK from spread-out seeds when the first seed does not converge.
 const NUMERIC_RESTARTS: usize = 16;
 
+/// Seeds (beyond the joint-space centre) from which [`Robot::ik_solutions`] collects a
+/// custom chain's distinct numeric solutions. Measured on 60 seeded scenes of a
+/// UR5-shaped arm over the ground with poles and spheres (docs/PLANNERS.md): 16 seeds
+/// verify 53 plans, 32 to 256 seeds 54, finding all eight shapes of its ends.
+pub const SOLUTION_SEEDS: usize = 64;
+
+/// Most solutions [`Robot::ik_solutions`] returns for a custom chain (an arm like the UR5
+/// has eight shapes with the approach given: shoulder, elbow and wrist each either way; a
+/// chain whose shape moves with the free turn about the approach, or a redundant one, has a
+/// continuum, of which these are samples).
+pub const MAX_NUMERIC_SOLUTIONS: usize = 16;
+
+/// Two numeric solutions whose link points ([`Chain::link_points`], what the whole-arm
+/// check sees) all agree within this (m) are one shape: a turn of a joint that moves no
+/// link point (the last joint about the approach, which numeric IK leaves free, or a whole
+/// turn of any joint) gives no new solution.
+pub const DISTINCT_SHAPE: f64 = 1e-3;
+
+/// The `k`-th deterministic seed of numeric IK: `k = 0` the joint-space centre (zero,
+/// clamped into the limits), then the points of a low-discrepancy sequence over the limits
+/// (within ±π; Roberts' R_d sequence, `frac(1/2 + k α_j)` with `α_j = g^-(j+1)` and `g` the
+/// root of `g^(d+1) = g + 1`), so that the seeds fill the whole joint space of any number of
+/// joints evenly. [`Robot::ik_solutions`] and the restarts of the path's numeric IK use
+/// them.
+fn numeric_seed(chain: &Chain, k: usize) -> Vec<f64> {
+    let joints = chain.joints();
+    let d = joints.len();
+    // g by a fixed number of Newton steps from 2 (converges for every d >= 1).
+    let mut g = 2.0f64;
+    for _ in 0..30 {
+        let f = g.powi(d as i32 + 1) - g - 1.0;
+        let df = (d as f64 + 1.0) * g.powi(d as i32) - 1.0;
+        g -= f / df;
+    }
+    joints
+        .iter()
+        .enumerate()
+        .map(|(j, l)| {
+            if k == 0 {
+                return 0.0f64.clamp(l.min, l.max);
+            }
+            let (lo, hi) = (
+                l.min.max(-std::f64::consts::PI),
+                l.max.min(std::f64::consts::PI),
+            );
+            let alpha = g.powi(-(j as i32 + 1));
+            let u = (0.5 + k as f64 * alpha).fract();
+            lo + u * (hi - lo)
+        })
+        .collect()
+}
+
+/// Whether two link polylines differ by more than [`DISTINCT_SHAPE`] at some point.
+fn distinct_shape(a: &[DVec3], b: &[DVec3]) -> bool {
+    a.len() != b.len()
+        || a.iter()
+            .zip(b)
+            .any(|(x, y)| x.distance(*y) > DISTINCT_SHAPE)
+}
+
+impl Robot {
+    /// The arm's configurations with the tool at `point` and the orientation `tool`: the
+    /// paper's arm, its analytic solutions within limits (every branch, dh-kin's order);
+    /// another chain, the solutions of distinct shape ([`DISTINCT_SHAPE`]) that numeric IK
+    /// converges to within limits from the joint-space centre and [`SOLUTION_SEEDS`] seeds
+    /// spread over the limits, in seed order, at most [`MAX_NUMERIC_SOLUTIONS`].
+    /// Deterministic; empty where none exists (or none converges).
+    #[must_use]
+    pub fn ik_solutions(&self, point: DVec3, tool: ToolSpec) -> Vec<Vec<f64>> {
+        let target = PitchYawTarget::new(point, tool.pitch, tool.yaw);
+        match &self.kinematics {
+            Kinematics::PitchYaw(arm) => arm
+                .ik(&target)
+                .map(|solutions| {
+                    solutions
+                        .iter()
+                        .filter(|s| s.within_limits)
+                        .map(|s| s.q.to_vec())
+                        .collect()
+                })
+                .unwrap_or_default(),
+            Kinematics::Chain(chain) => {
+                let goal = match target.approach() {
+                    Ok(approach) if tool.constrain_approach => {
+                        NumericTarget::with_approach(point, approach)
+                    }
+                    _ => NumericTarget::position(point),
+                };
+                let mut out: Vec<(Vec<f64>, Vec<DVec3>)> = Vec::new();
+                for k in 0..=SOLUTION_SEEDS {
+                    if out.len() >= MAX_NUMERIC_SOLUTIONS {
+                        break;
+                    }
+                    let seed = numeric_seed(chain, k);
+                    if let Ok(solution) =
+                        dh_kin::solve_numeric(chain, &goal, &seed, &NUMERIC_OPTIONS)
+                        && chain.check_limits(&solution.q).is_ok()
+                        && let Ok(points) = chain.link_points(&solution.q)
+                        && out.iter().all(|(_, p)| distinct_shape(p, &points))
+                    {
+                        out.push((solution.q, points));
+                    }
+                }
+                out.into_iter().map(|(q, _)| q).collect()
+            }
+        }
+    }
+}
+
 /// Numeric IK seeded with `previous` (the previous path point) or, failing that, with the
 /// joint-space centre and then [`NUMERIC_RESTARTS`] deterministic seeds spread over the
-/// limits (a golden-ratio sequence per joint). Returns the first converged solution, or the
-/// first error.
+/// limits ([`numeric_seed`]). Returns the first converged solution, or the first error.
 fn numeric_ik(
     chain: &Chain,
     goal: &NumericTarget,
     previous: Option<&[f64]>,
 ) -> Result<Vec<f64>, KinError> {
-    let joints = chain.joints();
-    let spread = |k: usize| -> Vec<f64> {
-        joints
-            .iter()
-            .enumerate()
-            .map(|(j, l)| {
-                let (lo, hi) = (
-                    l.min.max(-std::f64::consts::PI),
-                    l.max.min(std::f64::consts::PI),
-                );
-                let u = ((k as f64) * 0.618_033_988_749_895 + (j as f64) * 0.414_213_562_373_095)
-                    .fract();
-                if k == 0 {
-                    0.0f64.clamp(l.min, l.max)
-                } else {
-                    lo + u * (hi - lo)
-                }
-            })
-            .collect()
-    };
     let seeds = previous
         .map(<[f64]>::to_vec)
         .into_iter()
-        .chain((0..=NUMERIC_RESTARTS).map(spread));
+        .chain((0..=NUMERIC_RESTARTS).map(|k| numeric_seed(chain, k)));
     let mut first_error = None;
     for seed in seeds {
         match dh_kin::solve_numeric(chain, goal, &seed, &NUMERIC_OPTIONS) {
@@ -228,11 +334,102 @@ fn numeric_ik(
 fn pick<'a>(
     solutions: &'a [IkSolution],
     branch: Option<Branch>,
-    previous: Option<&Vec<f64>>,
+    previous: Option<&[f64]>,
 ) -> Option<&'a IkSolution> {
     let same = branch.and_then(|b| solutions.iter().find(|s| s.branch == b && s.within_limits));
     same.or_else(|| match previous {
         Some(prev) => dh_kin::nearest(solutions, prev),
         None => solutions.iter().find(|s| s.within_limits),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario;
+
+    /// The UR5-shaped arm with a task (the task is not used, a scenario needs one).
+    fn six_joints() -> String {
+        format!(
+            "{}[task]\nstart = [0.4, 0.3, 0.05]\ngoal = [-0.3, 0.45, 0.05]\n",
+            test_support::UR5_SHAPED_ROBOT
+        )
+    }
+
+    fn robot_of(text: &str) -> (Robot, ToolSpec) {
+        let s = scenario::parse(text, "robot.toml", "robot").expect("valid");
+        let robot = Robot::from_spec(s.robot.as_ref().expect("robot")).expect("chain");
+        (robot, s.task.tool)
+    }
+
+    #[test]
+    fn a_six_joint_arms_solutions_are_distinct_shapes_that_meet_the_target() {
+        let (robot, tool) = robot_of(&six_joints());
+        let chain = robot.chain();
+        for point in [DVec3::new(0.4, 0.3, 0.05), DVec3::new(-0.3, 0.45, 0.05)] {
+            let solutions = robot.ik_solutions(point, tool);
+            // The shoulder on either side and the elbow above or below: more than one shape.
+            assert!(solutions.len() >= 2, "{point}: {solutions:?}");
+            assert!(solutions.len() <= MAX_NUMERIC_SOLUTIONS);
+            let shapes: Vec<Vec<DVec3>> = solutions
+                .iter()
+                .map(|q| chain.link_points(q).expect("fk"))
+                .collect();
+            for (q, shape) in solutions.iter().zip(&shapes) {
+                chain.check_limits(q).expect("within limits");
+                let pose = chain.fk(q).expect("fk");
+                // Re-checked here by FK: the position, and the tool pointing down (pitch 0).
+                assert!((pose.translation - point).length() < 1e-6, "{q:?}");
+                assert!(pose.matrix3.z_axis.dot(DVec3::NEG_Z) > 1.0 - 1e-6, "{q:?}");
+                assert_eq!(shape.len(), shapes[0].len());
+            }
+            for i in 0..shapes.len() {
+                for j in i + 1..shapes.len() {
+                    let apart = shapes[i]
+                        .iter()
+                        .zip(&shapes[j])
+                        .map(|(a, b)| a.distance(*b))
+                        .fold(0.0, f64::max);
+                    assert!(
+                        apart > DISTINCT_SHAPE,
+                        "solutions {i} and {j} are one shape"
+                    );
+                }
+            }
+            // Deterministic: the same solutions, bit for bit.
+            assert_eq!(robot.ik_solutions(point, tool), solutions);
+        }
+    }
+
+    #[test]
+    fn the_paper_arms_solutions_are_its_analytic_ones_within_limits() {
+        let robot = Robot::from_spec(&scenario::RobotSpec::paper()).expect("paper arm");
+        let tool = ToolSpec {
+            pitch: 0.0,
+            yaw: 0.0,
+            constrain_approach: true,
+            hold: true,
+        };
+        let point = DVec3::new(0.25, 0.1, 0.05);
+        let arm = robot.pitch_yaw().expect("paper arm");
+        let analytic: Vec<Vec<f64>> = arm
+            .ik(&PitchYawTarget::new(point, 0.0, 0.0))
+            .expect("reachable")
+            .iter()
+            .filter(|s| s.within_limits)
+            .map(|s| s.q.to_vec())
+            .collect();
+        assert!(!analytic.is_empty());
+        assert_eq!(robot.ik_solutions(point, tool), analytic);
+    }
+
+    #[test]
+    fn an_unreachable_point_has_no_solution() {
+        let (robot, tool) = robot_of(&six_joints());
+        assert!(
+            robot
+                .ik_solutions(DVec3::new(3.0, 0.0, 0.0), tool)
+                .is_empty()
+        );
+    }
 }

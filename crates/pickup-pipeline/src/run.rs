@@ -17,7 +17,7 @@ use crate::arm::{
 };
 use crate::clearance_oracle::{ArmClearance, tool_couplings};
 use crate::joint_plan::{ArmSpace, plan_held_joint_space, plan_joint_space};
-use crate::robot::Robot;
+use crate::robot::{IkStart, Robot};
 use crate::scenario::{
     BranchChoice, Motion, Obstacle, PlannerMethod, PlannerSpec, Scenario, ScenarioError,
 };
@@ -499,13 +499,13 @@ fn densify(
     scenario: &Scenario,
     run: &PlannerRun,
     robot: &Robot,
-    branch: Option<Branch>,
+    start: &IkStart,
     mut path: Vec<DVec3>,
     tolerance: f64,
 ) -> Result<(Vec<DVec3>, Vec<Vec<f64>>), PipelineError> {
     let tool = scenario.task.tool;
     let mut joints = robot
-        .path_ik_on(&path, tool, branch)
+        .path_ik_on(&path, tool, start)
         .map_err(|e| unreachable(e, run, &path))?;
     for _ in 0..MAX_INSERTION_ROUNDS {
         let mut next = Vec::with_capacity(2 * path.len());
@@ -526,7 +526,7 @@ fn densify(
         }
         path = next;
         joints = robot
-            .path_ik_on(&path, tool, branch)
+            .path_ik_on(&path, tool, start)
             .map_err(|e| unreachable(e, run, &path))?;
     }
     Ok((path, joints))
@@ -547,6 +547,25 @@ fn branches(scenario: &Scenario, robot: &Robot) -> Vec<Option<Branch>> {
         BranchChoice::Auto => vec![Some(up), Some(down)],
         BranchChoice::ElbowUp => vec![Some(up)],
         BranchChoice::ElbowDown => vec![Some(down)],
+    }
+}
+
+/// Where `plan` starts the IK of a tool-space route (not a tour leg's), in order: the
+/// paper's arm, each of [`branches`]; a custom chain, each of its numeric solutions at the
+/// task's start whose whole arm is clear ([`end_configurations`]), or, where none is,
+/// numeric IK from its seeds (the first solution, which the end check reports).
+fn ik_starts(scenario: &Scenario, robot: &Robot, model: &ArmModel<'_>) -> Vec<IkStart> {
+    if robot.pitch_yaw().is_some() {
+        return branches(scenario, robot)
+            .into_iter()
+            .map(IkStart::Branch)
+            .collect();
+    }
+    let clear = end_configurations(scenario, robot, &ArmSpace::new(model), scenario.task.start);
+    if clear.is_empty() {
+        vec![IkStart::Branch(None)]
+    } else {
+        clear.into_iter().map(IkStart::Configuration).collect()
     }
 }
 
@@ -590,17 +609,17 @@ fn execute(
     spec: &crate::scenario::RobotSpec,
     model: &ArmModel<'_>,
     planner_run: PlannerRun,
-    branch: Option<Branch>,
+    start: &IkStart,
     tolerance: f64,
     strict: bool,
 ) -> Result<Attempt, PipelineError> {
     let mut path = planner_run.plan.path.clone();
     path.dedup_by(|a, b| (*a - *b).length() < PATH_POINT_MERGE);
-    let (path, joints) = densify(scenario, &planner_run, robot, branch, path, tolerance)?;
+    let (path, joints) = densify(scenario, &planner_run, robot, start, path, tolerance)?;
     let refine = |path: &[DVec3], _: &[Vec<f64>], split: &[bool]| {
         let next = split_where(path, split, |a, b| a.lerp(*b, 0.5));
         let joints = robot
-            .path_ik_on(&next, scenario.task.tool, branch)
+            .path_ik_on(&next, scenario.task.tool, start)
             .map_err(|e| unreachable(e, &planner_run, &next))?;
         Ok((next, joints))
     };
@@ -875,8 +894,9 @@ pub fn densify_joints(
 
 /// The end configurations the joint-space route may start or end in at tool point `p`: the
 /// paper's arm, every IK solution within limits on an allowed branch (`task.branch`; auto
-/// allows every branch, the shoulder reaching back included); another chain, its numeric IK
-/// solution. Only configurations whose whole arm is clear.
+/// allows every branch, the shoulder reaching back included); another chain, its distinct
+/// numeric IK solutions ([`Robot::ik_solutions`]). Only configurations whose whole arm is
+/// clear.
 fn end_configurations(
     scenario: &Scenario,
     robot: &Robot,
@@ -901,7 +921,7 @@ fn end_configurations(
                 })
                 .unwrap_or_default()
         }
-        None => robot.path_ik(&[p], tool).unwrap_or_default(),
+        None => robot.ik_solutions(p, tool),
     };
     candidates
         .into_iter()
@@ -1191,13 +1211,26 @@ fn end_pose_problems_with(
                     .map(|s| (branch_name(s.branch), s.q.to_vec()))
                     .collect()
             }
-            None => match robot.path_ik(&[p], tool) {
-                Ok(q) => q
+            None => {
+                let solutions = robot.ik_solutions(p, tool);
+                if solutions.is_empty() {
+                    // No solution at all: the reachability check reports it.
+                    continue;
+                }
+                let n = solutions.len();
+                solutions
                     .into_iter()
-                    .map(|q| ("the IK solution".to_string(), q))
-                    .collect(),
-                Err(_) => continue,
-            },
+                    .enumerate()
+                    .map(|(k, q)| {
+                        let name = if n == 1 {
+                            "the IK solution".to_string()
+                        } else {
+                            format!("IK solution {} of {n}", k + 1)
+                        };
+                        (name, q)
+                    })
+                    .collect()
+            }
         };
         let mut worst = Vec::new();
         let mut clear = configurations.is_empty();
@@ -1458,6 +1491,13 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
         replaced: None,
     };
     let branches = branches(scenario, &robot);
+    // A tour leg keeps the one start its place was computed with (`IkStart::Branch`), so
+    // that consecutive legs meet in the same configuration.
+    let starts = if verticals.none() {
+        ik_starts(scenario, &robot, &model)
+    } else {
+        branches.iter().copied().map(IkStart::Branch).collect()
+    };
     let tolerance = scenario.planner.path_tolerance_or_default();
     // A verified tool-space route, or the held joint-space route's motion where that is
     // faster ([`faster_held_route`]).
@@ -1487,7 +1527,7 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
     };
     if !verticals.none() {
         let run = verticals.wrap(scenario, Verticals::joint_space(&raised, &refs));
-        for &branch in &branches {
+        for start in &starts {
             // No waypoint insertion: across, the motion is free to leave the Cartesian line.
             let free = f64::INFINITY;
             let attempt = execute(
@@ -1496,7 +1536,7 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
                 spec,
                 &model,
                 run.clone(),
-                branch,
+                start,
                 free,
                 false,
             );
@@ -1529,14 +1569,14 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
     let mut first: Option<Result<Attempt, PipelineError>> = None;
     // Whole-arm replanning helps only where the arm met something.
     let mut collided = false;
-    for &branch in &branches {
+    for start in &starts {
         let attempt = execute(
             scenario,
             &robot,
             spec,
             &model,
             planner_run.clone(),
-            branch,
+            start,
             tolerance,
             scenario.planner.path_tolerance.is_some(),
         );
@@ -1578,7 +1618,7 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
                         spec,
                         &model,
                         run.clone(),
-                        Some(*branch),
+                        &IkStart::Branch(Some(*branch)),
                         tol,
                         true,
                     );
@@ -1637,7 +1677,7 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
     }
     match first {
         Some(result) => result.map(|a| finish(a, PlannerUsed::ToolPoint(scenario.planner.method))),
-        // `branches` always holds at least one branch; an empty list would be the file's.
+        // `starts` always holds at least one start; an empty list would be the file's.
         None => Err(PipelineError::Invalid(ScenarioError {
             origin: scenario.name.clone(),
             diagnostics: vec![scenario.diagnostic(

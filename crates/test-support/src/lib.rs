@@ -229,3 +229,13 @@ center = [53, 10, 20]
 radius = 1
 height = 40
 "#;
+
+/// The `[robot]` table (m, degrees: the scenario defaults) of a six-joint arm of the UR5's
+/// shape, standard D-H, Table 1-like limits, 3 cm links: a custom chain with several IK
+/// shapes at every reachable point (shoulder, elbow and wrist each either way). Tests and
+/// studies append `[task]` and what else they need.
+pub const UR5_SHAPED_ROBOT: &str = "[robot]\nconvention = \"standard\"\nlinks = [\
+{ alpha = 90, a = 0, d = 0.089 }, { alpha = 0, a = -0.425, d = 0 }, { alpha = 0, a = -0.392, d = 0 }, \
+{ alpha = 90, a = 0, d = 0.109 }, { alpha = -90, a = 0, d = 0.095 }, { alpha = 0, a = 0, d = 0.082 }]\n\
+max_velocity = [120, 120, 120, 150, 150, 150]\nmax_acceleration = [50, 50, 50, 75, 75, 75]\n\
+link_radius = 0.03\n";

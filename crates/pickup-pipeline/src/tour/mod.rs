@@ -35,7 +35,7 @@ pub use pick_tour::{CostMatrix, Node, Order, Tour, TourProblem};
 use rayon::prelude::*;
 
 use crate::arm::ArmModel;
-use crate::robot::Robot;
+use crate::robot::{IkStart, Robot};
 use crate::run::{self, Outcome, PipelineError, Verticals};
 use crate::scenario::{BranchChoice, Motion, Scenario, ScenarioError, TourSpec};
 use crate::verify::VerifyError;
@@ -323,7 +323,7 @@ fn place(
     let mut qs = Vec::with_capacity(2);
     for (what, p) in [("the pick pose", at), ("the top of the approach", up)] {
         let q = robot
-            .path_ik_on(&[p], s.task.tool, branch)
+            .path_ik_on(&[p], s.task.tool, &IkStart::Branch(branch))
             .map_err(|e| {
                 let why = crate::display::kin_error(&f, &e.source);
                 format!("{what} {} is out of reach: {why}", f.point(p))

@@ -1,9 +1,11 @@
-//! The joint-space route of `run::plan` (RRT-Connect over the whole arm's configurations):
-//! a custom chain whose links hit a sphere, a paper-arm scene that no tool-space motion
-//! solves, and a property test: every plan `pickup plan` would return with exit 0 (a
-//! verified outcome) passes this suite's own re-check of the whole arm at every output
-//! sample: obstacles, the ground and self-collision, with `independent`'s distance code (no
-//! arm.rs).
+//! Where the tool-only motion fails: custom chains whose first IK solution collides (a
+//! planar arm whose elbow hits a sphere and a six-joint arm over the ground beside a pole
+//! take the tool path from another of their solutions; across its base, the six-joint arm
+//! takes the joint-space route, RRT-Connect over the whole arm's configurations), a paper-arm scene
+//! that no tool-space motion solves, and a property test: every plan `pickup plan` would
+//! return with exit 0 (a verified outcome) passes this suite's own re-check of the whole arm
+//! at every output sample: obstacles, the ground and self-collision, with `independent`'s
+//! distance code (no arm.rs).
 
 use glam::DVec3;
 use pickup_pipeline::report;
@@ -97,29 +99,107 @@ fn recheck_arm(o: &Outcome) -> usize {
     checked
 }
 
-/// A planar three-joint custom chain (modified D-H, two 0.3 m links) whose numeric IK keeps
-/// the elbow on the side of a sphere: the tool's straight line is 17 cm from it, the elbow
-/// passes through it.
+/// A planar three-joint custom chain (modified D-H, two 0.3 m links) whose first numeric IK
+/// solution keeps the elbow on the side of a sphere: the tool's straight line is 17 cm from
+/// it, that elbow passes through it.
 const CUSTOM_CHAIN: &str = "[robot]\nconvention = \"modified\"\nlinks = [{ a = 0 }, { a = 0.3 }, { a = 0.3 }]\n\
 max_velocity = [60, 60, 60]\nmax_acceleration = [60, 60, 60]\n[task]\nstart = [0.45, -0.2, 0]\n\
 goal = [0.45, 0.2, 0]\ntool = { approach = \"free\" }\n[[obstacles]]\nshape = \"sphere\"\n\
 center = [0.246, 0.172, 0]\nradius = 0.03\n[timing]\nmethod = \"exact\"\n[output]\nsample_rate = 200\n";
 
 #[test]
-fn a_custom_chain_whose_elbow_hits_a_sphere_is_replanned_in_joint_space() {
+fn a_custom_chain_whose_elbow_hits_a_sphere_takes_the_tool_path_on_its_other_elbow() {
     let s = scenario::parse(CUSTOM_CHAIN, "custom.toml", "custom").expect("valid");
+    assert!(run::geometry_problems(&s).is_empty());
+    let o = run::plan(&s).expect("plan");
+    assert!(o.verified(), "{:?}", o.verification.violations(s.units));
+    // The tool path, IK started from another of the chain's solutions than the first.
+    assert_eq!(
+        o.planner_used,
+        PlannerUsed::ToolPoint(scenario::PlannerMethod::ImprovedApf)
+    );
+    let first = o.robot.path_ik(&[s.task.start], s.task.tool).expect("ik");
+    let start = o.joints.first().expect("joints");
+    assert!(
+        first[0].iter().zip(start).any(|(a, b)| (a - b).abs() > 0.1),
+        "{first:?} {start:?}"
+    );
+    assert!(recheck_arm(&o) > 100);
+    // The plan ends where the task says (FK of the last output sample, this suite's check).
+    let last = o.joints.last().expect("joints");
+    assert!((o.robot.tool_position(last).expect("fk") - s.task.goal).length() < 1e-6);
+}
+
+/// A six-joint arm of the UR5's shape (standard D-H, 3 cm links) over the ground, a pole
+/// between start and goal. Of its eight solutions at the goal (`Robot::ik_solutions`), some
+/// put the elbow under the ground (the only one the pipeline took before it searched for
+/// several, 18 cm too low, made the file invalid); others are clear, so the task is valid,
+/// and the tool path plans from one of them.
+fn six_joint_arm() -> String {
+    format!(
+        "{}[task]\nstart = [0.4, 0.3, 0.05]\ngoal = [-0.3, 0.45, 0.05]\n\
+         [[obstacles]]\nshape = \"cylinder\"\ncenter = [0.1, 0.45, 0.3]\nradius = 0.03\nheight = 0.6\n\
+         [[obstacles]]\nshape = \"ground\"\n[output]\nsample_rate = 200\n",
+        test_support::UR5_SHAPED_ROBOT
+    )
+}
+
+#[test]
+fn a_six_joint_arm_whose_first_ik_solution_is_under_the_ground_plans_on_another() {
+    let s = scenario::parse(&six_joint_arm(), "six.toml", "six").expect("valid");
+    let problems = run::geometry_problems(&s);
+    assert!(problems.is_empty(), "{problems:?}");
+    let o = run::plan(&s).expect("plan");
+    assert!(o.verified(), "{:?}", o.verification.violations(s.units));
+    assert!(
+        matches!(o.planner_used, PlannerUsed::ToolPoint(_)),
+        "{:?}",
+        o.planner_used
+    );
+    assert!(recheck_arm(&o) > 100);
+    // Every path point meets the task's tool orientation (pointing down), re-checked by FK.
+    for q in &o.joints {
+        let pose = o.robot.chain().fk(q).expect("fk");
+        assert!(pose.matrix3.z_axis.dot(DVec3::NEG_Z) > 1.0 - 1e-6);
+    }
+    for (q, p) in [
+        (o.joints.first().expect("joints"), s.task.start),
+        (o.joints.last().expect("joints"), s.task.goal),
+    ] {
+        assert!((o.robot.tool_position(q).expect("fk") - p).length() < 1e-6);
+    }
+}
+
+/// The same arm over the ground alone, start and goal on either side of the base (scene 59
+/// of `benches/examples/chain_study.rs`): the straight tool path passes 10 cm from the base
+/// axis, where the tool cannot point down (numeric IK fails there), so the joint-space route
+/// plans it, between clear solutions at the ends.
+#[test]
+fn a_six_joint_arm_across_its_base_takes_the_joint_space_route() {
+    let text = six_joint_arm()
+        .replace(
+            "[[obstacles]]\nshape = \"cylinder\"\ncenter = [0.1, 0.45, 0.3]\nradius = 0.03\nheight = 0.6\n",
+            "",
+        )
+        .replace("start = [0.4, 0.3, 0.05]", "start = [-0.229, 0.3724, 0.05]")
+        .replace("goal = [-0.3, 0.45, 0.05]", "goal = [0.0143, -0.3542, 0.05]");
+    let s = scenario::parse(&text, "six.toml", "six").expect("valid");
+    assert_eq!(s.obstacles.len(), 1);
     assert!(run::geometry_problems(&s).is_empty());
     let o = run::plan(&s).expect("plan");
     assert!(o.verified(), "{:?}", o.verification.violations(s.units));
     assert_eq!(o.planner_used, PlannerUsed::JointSpace);
     assert!(o.whole_arm);
     assert!(recheck_arm(&o) > 100);
-    // The plan ends where the task says (FK of the last output sample, this suite's check).
-    let last = o.joints.last().expect("joints");
-    assert!((o.robot.tool_position(last).expect("fk") - s.task.goal).length() < 1e-6);
     let json = serde_json::to_value(report::json(&o)).expect("json");
     assert_eq!(json["planner_used"], "rrt-connect (whole arm, joint space)");
     assert_eq!(json["planner"]["method"], "rrt-connect");
+    for (q, p) in [
+        (o.joints.first().expect("joints"), s.task.start),
+        (o.joints.last().expect("joints"), s.task.goal),
+    ] {
+        assert!((o.robot.tool_position(q).expect("fk") - p).length() < 1e-6);
+    }
 }
 
 /// A box at the upper arm's height that no tool-space motion on the elbow-up branch clears
