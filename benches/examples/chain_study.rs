@@ -112,7 +112,11 @@ fn main() {
         let problems = run::geometry_problems(&s);
         let t0 = Instant::now();
         let (what, route, total) = if !problems.is_empty() {
-            ("invalid (an end collides)", String::new(), f64::NAN)
+            (
+                "invalid (geometry problems: an end collides or is out of reach)",
+                String::new(),
+                f64::NAN,
+            )
         } else {
             match run::plan(&s) {
                 Ok(o) if o.verified() => {

@@ -707,13 +707,22 @@ fn ik(
                 constrain_approach: !free,
                 hold: true,
             };
+            // Every distinct shape numeric IK finds ("numeric 1", "numeric 2", ...; one
+            // alone is "numeric"), the first where a path from this point starts.
             let all = robot.ik_solutions(target.position, tool);
+            let n = all.len();
             match robot.path_ik(&[target.position], tool) {
-                // Every distinct shape numeric IK finds (the first is the path's start).
-                Ok(_) if !all.is_empty() => (
+                _ if n > 0 => (
                     all.into_iter()
                         .enumerate()
-                        .map(|(k, q)| (q, format!("numeric {}", k + 1), true))
+                        .map(|(k, q)| {
+                            let name = if n == 1 {
+                                "numeric".to_string()
+                            } else {
+                                format!("numeric {}", k + 1)
+                            };
+                            (q, name, true)
+                        })
                         .collect(),
                     None,
                 ),

@@ -191,13 +191,46 @@ impl Robot {
     }
 }
 
-/// Restarts of numeric IK from spread-out seeds when the first seed does not converge.
-const NUMERIC_RESTARTS: usize = 16;
+/// Options of the polish of every converged numeric solution ([`polish`]).
+const POLISH_OPTIONS: NumericIkOptions = NumericIkOptions {
+    max_iterations: 20,
+    position_tolerance: 1e-12,
+    approach_tolerance: 1e-12,
+    approach_length: 0.1,
+    initial_damping: 1e-6,
+};
+
+/// A polished solution is kept only within this (rad, every joint) of the one it polishes.
+const POLISH_REACH: f64 = 1e-6;
+
+/// `q` (a numeric solution for `goal` within [`NUMERIC_OPTIONS`]' tolerances) solved on
+/// to [`POLISH_OPTIONS`]' (1e-12 m and rad), so that two solves of one point that reach one
+/// solution from different seeds agree to about 1e-13 instead of the 1e-7 tolerance (the
+/// legs of a pick tour must meet to 1e-9 rad). `q` itself where the polish does not converge
+/// or moves it by more than [`POLISH_REACH`].
+fn polish(chain: &Chain, goal: &NumericTarget, q: Vec<f64>) -> Vec<f64> {
+    match dh_kin::solve_numeric(chain, goal, &q, &POLISH_OPTIONS) {
+        Ok(p)
+            if p.q
+                .iter()
+                .zip(&q)
+                .all(|(a, b)| (a - b).abs() <= POLISH_REACH) =>
+        {
+            p.q
+        }
+        _ => q,
+    }
+}
+
+/// Restarts of numeric IK from spread-out seeds when the first seed does not converge: the
+/// seeds of [`Robot::ik_solutions`], so that a point the path's IK calls unreachable has no
+/// solution there either.
+const NUMERIC_RESTARTS: usize = SOLUTION_SEEDS;
 
 /// Seeds (beyond the joint-space centre) from which [`Robot::ik_solutions`] collects a
 /// custom chain's distinct numeric solutions. Measured on 60 seeded scenes of a
-/// UR5-shaped arm over the ground with poles and spheres (docs/PLANNERS.md): 16 seeds
-/// verify 53 plans, 32 to 256 seeds 54, finding all eight shapes of its ends.
+/// UR5-shaped arm over the ground with poles and spheres (a first version of the chain
+/// study, docs/PLANNERS.md): 16 seeds verify 53 plans, 32 to 256 seeds 54.
 pub const SOLUTION_SEEDS: usize = 64;
 
 /// Most solutions [`Robot::ik_solutions`] returns for a custom chain (an arm like the UR5
@@ -213,11 +246,12 @@ pub const MAX_NUMERIC_SOLUTIONS: usize = 16;
 pub const DISTINCT_SHAPE: f64 = 1e-3;
 
 /// The `k`-th deterministic seed of numeric IK: `k = 0` the joint-space centre (zero,
-/// clamped into the limits), then the points of a low-discrepancy sequence over the limits
-/// (within ±π; Roberts' R_d sequence, `frac(1/2 + k α_j)` with `α_j = g^-(j+1)` and `g` the
-/// root of `g^(d+1) = g + 1`), so that the seeds fill the whole joint space of any number of
-/// joints evenly. [`Robot::ik_solutions`] and the restarts of the path's numeric IK use
-/// them.
+/// clamped into the limits), then the points of a low-discrepancy sequence (Roberts' R_d
+/// sequence, `frac(1/2 + k α_j)` with `α_j = g^-(j+1)` and `g` the root of
+/// `g^(d+1) = g + 1`) over each joint's limits, at most one turn from its lower limit
+/// (angles a turn apart are one configuration), so that the seeds spread evenly over the
+/// configurations of any number of joints. [`Robot::ik_solutions`] and the restarts of the
+/// path's numeric IK use them.
 fn numeric_seed(chain: &Chain, k: usize) -> Vec<f64> {
     let joints = chain.joints();
     let d = joints.len();
@@ -235,10 +269,7 @@ fn numeric_seed(chain: &Chain, k: usize) -> Vec<f64> {
             if k == 0 {
                 return 0.0f64.clamp(l.min, l.max);
             }
-            let (lo, hi) = (
-                l.min.max(-std::f64::consts::PI),
-                l.max.min(std::f64::consts::PI),
-            );
+            let (lo, hi) = (l.min, l.max.min(l.min + std::f64::consts::TAU));
             let alpha = g.powi(-(j as i32 + 1));
             let u = (0.5 + k as f64 * alpha).fract();
             lo + u * (hi - lo)
@@ -294,7 +325,7 @@ impl Robot {
                         && let Ok(points) = chain.link_points(&solution.q)
                         && out.iter().all(|(_, p)| distinct_shape(p, &points))
                     {
-                        out.push((solution.q, points));
+                        out.push((polish(chain, &goal, solution.q), points));
                     }
                 }
                 out.into_iter().map(|(q, _)| q).collect()
@@ -318,7 +349,7 @@ fn numeric_ik(
     let mut first_error = None;
     for seed in seeds {
         match dh_kin::solve_numeric(chain, goal, &seed, &NUMERIC_OPTIONS) {
-            Ok(solution) => return Ok(solution.q),
+            Ok(solution) => return Ok(polish(chain, goal, solution.q)),
             Err(e) => {
                 first_error.get_or_insert(e);
             }
@@ -348,7 +379,7 @@ mod tests {
     use super::*;
     use crate::scenario;
 
-    /// The UR5-shaped arm with a task (the task is not used, a scenario needs one).
+    /// The UR5-shaped arm with a task (its tool orientation is used: pointing down).
     fn six_joints() -> String {
         format!(
             "{}[task]\nstart = [0.4, 0.3, 0.05]\ngoal = [-0.3, 0.45, 0.05]\n",
@@ -368,9 +399,8 @@ mod tests {
         let chain = robot.chain();
         for point in [DVec3::new(0.4, 0.3, 0.05), DVec3::new(-0.3, 0.45, 0.05)] {
             let solutions = robot.ik_solutions(point, tool);
-            // The shoulder on either side and the elbow above or below: more than one shape.
-            assert!(solutions.len() >= 2, "{point}: {solutions:?}");
-            assert!(solutions.len() <= MAX_NUMERIC_SOLUTIONS);
+            // The shoulder, the elbow and the wrist each either way: eight shapes.
+            assert_eq!(solutions.len(), 8, "{point}: {solutions:?}");
             let shapes: Vec<Vec<DVec3>> = solutions
                 .iter()
                 .map(|q| chain.link_points(q).expect("fk"))
@@ -420,7 +450,14 @@ mod tests {
             .map(|s| s.q.to_vec())
             .collect();
         assert!(!analytic.is_empty());
-        assert_eq!(robot.ik_solutions(point, tool), analytic);
+        let solutions = robot.ik_solutions(point, tool);
+        assert_eq!(solutions, analytic);
+        // Re-checked by FK: each meets the point, pointing down.
+        for q in &solutions {
+            let pose = robot.chain().fk(q).expect("fk");
+            assert!((pose.translation - point).length() < 1e-9, "{q:?}");
+            assert!(pose.matrix3.z_axis.dot(DVec3::NEG_Z) > 1.0 - 1e-9, "{q:?}");
+        }
     }
 
     #[test]

@@ -533,7 +533,8 @@ fn densify(
 }
 
 /// The IK branches `plan` tries, in order: the paper's arm honours `task.branch` (auto: the
-/// paper's elbow-up first, then elbow-down); other chains have one (numeric) solution.
+/// paper's elbow-up first, then elbow-down); other chains have no named branch (`None`; their
+/// starts are their clear numeric solutions, [`ik_starts`]).
 fn branches(scenario: &Scenario, robot: &Robot) -> Vec<Option<Branch>> {
     let up = Branch::PAPER;
     let down = Branch {
@@ -550,23 +551,33 @@ fn branches(scenario: &Scenario, robot: &Robot) -> Vec<Option<Branch>> {
     }
 }
 
-/// Where `plan` starts the IK of a tool-space route (not a tour leg's), in order: the
-/// paper's arm, each of [`branches`]; a custom chain, each of its numeric solutions at the
-/// task's start whose whole arm is clear ([`end_configurations`]), or, where none is,
-/// numeric IK from its seeds (the first solution, which the end check reports).
-fn ik_starts(scenario: &Scenario, robot: &Robot, model: &ArmModel<'_>) -> Vec<IkStart> {
-    if robot.pitch_yaw().is_some() {
-        return branches(scenario, robot)
-            .into_iter()
-            .map(IkStart::Branch)
-            .collect();
+/// Where `plan` starts the IK of a tool-space route, in order: the paper's arm, each of
+/// `branches`; a custom chain, each of its clear solutions at the start (`chain_ends`' starts,
+/// [`end_configurations`]), or, where none is clear, numeric IK from its seeds (the path's IK
+/// then reports what fails).
+fn ik_starts(branches: &[Option<Branch>], chain_ends: Option<&Ends>) -> Vec<IkStart> {
+    match chain_ends {
+        Some((starts, _)) if !starts.is_empty() => {
+            starts.iter().cloned().map(IkStart::Configuration).collect()
+        }
+        _ => branches.iter().copied().map(IkStart::Branch).collect(),
     }
-    let clear = end_configurations(scenario, robot, &ArmSpace::new(model), scenario.task.start);
-    if clear.is_empty() {
-        vec![IkStart::Branch(None)]
-    } else {
-        clear.into_iter().map(IkStart::Configuration).collect()
-    }
+}
+
+/// The first of a custom chain's clear configurations at tool point `p` ([`end_configurations`]:
+/// the first in [`Robot::ik_solutions`]' order whose whole arm is clear), where a tour leg
+/// starts and a tour's place stands; `None` where none is clear (or the robot is the paper's
+/// arm, whose tours keep one branch).
+pub(crate) fn first_clear_configuration(
+    scenario: &Scenario,
+    robot: &Robot,
+    model: &ArmModel<'_>,
+    p: DVec3,
+) -> Option<Vec<f64>> {
+    robot.pitch_yaw().is_none().then_some(())?;
+    end_configurations(scenario, robot, &ArmSpace::new(model), p)
+        .into_iter()
+        .next()
 }
 
 /// Where the ground is and which file obstacles are distance fields: `(field keys, ground)`.
@@ -1222,10 +1233,11 @@ fn end_pose_problems_with(
                     .into_iter()
                     .enumerate()
                     .map(|(k, q)| {
+                        // `pickup ik`'s names ("numeric k").
                         let name = if n == 1 {
                             "the IK solution".to_string()
                         } else {
-                            format!("IK solution {} of {n}", k + 1)
+                            format!("numeric solution {} of {n}", k + 1)
                         };
                         (name, q)
                     })
@@ -1243,7 +1255,8 @@ fn end_pose_problems_with(
         if clear {
             continue;
         }
-        let detail: Vec<String> = worst
+        let listed = worst.len().min(MAX_LISTED_CONFIGURATIONS);
+        let mut detail: Vec<String> = worst[..listed]
             .iter()
             .map(|(name, shortfall, r)| {
                 let amount = scenario.to_file_length(-shortfall);
@@ -1283,6 +1296,12 @@ fn end_pose_problems_with(
                 format!("{name}: {what}")
             })
             .collect();
+        if worst.len() > listed {
+            detail.push(format!(
+                "and {} more (`pickup ik` lists them)",
+                worst.len() - listed
+            ));
+        }
         let help = if robot.pitch_yaw().is_some() {
             if scenario.task.branch == BranchChoice::Auto {
                 "a tool pitch (`task.tool.pitch`) that lifts the arm, or moving the obstacle"
@@ -1305,6 +1324,11 @@ fn end_pose_problems_with(
     out
 }
 
+/// Most colliding configurations an end-pose diagnostic describes: the paper arm's four
+/// branches at most, always all; a custom chain's first four of up to
+/// [`crate::robot::MAX_NUMERIC_SOLUTIONS`], the rest counted.
+const MAX_LISTED_CONFIGURATIONS: usize = 4;
+
 /// The file's name of a branch of the paper's arm.
 fn branch_name(b: Branch) -> String {
     let elbow = match b.elbow {
@@ -1322,7 +1346,8 @@ fn branch_name(b: Branch) -> String {
 /// 1. The arm at the start and the goal is checked ([`end_pose_problems`]): an end where
 ///    every allowed configuration collides is invalid input.
 /// 2. The scenario's planner plans the tool point; the path is executed on each allowed
-///    branch (paper's first) and verified with the whole arm. The first verified motion is
+///    branch (paper's first; a custom chain: from each of its clear IK solutions at the
+///    start, [`Robot::ik_solutions`]) and verified with the whole arm. The first verified motion is
 ///    kept: where the tool-only path is already clear for the arm, the result is what it
 ///    has always been.
 /// 3. Otherwise, where the arm met an obstacle, the ground or itself (paper's arm), the
@@ -1361,7 +1386,7 @@ fn branch_name(b: Branch) -> String {
 /// trajectory that fails verification is returned (with [`Outcome::verified`] false), not an
 /// error: the first attempt's.
 pub fn plan(scenario: &Scenario) -> Result<Outcome, PipelineError> {
-    plan_leg(scenario, Verticals::default())
+    plan_with(scenario, Verticals::default(), false)
 }
 
 /// The vertical parts of a leg of a pick tour (m): the tool lifts off the start straight up
@@ -1440,11 +1465,24 @@ const MAX_VERTICAL_POINTS: f64 = 80.0;
 /// joint-space motion between the raised points is tried first (no waypoint between them,
 /// quick to time, close to the joints' fastest motion); only when it does not verify on any
 /// branch do the planners plan a tool path between the raised points, executed within
-/// `planner.path_tolerance` as `plan` does. With `Verticals::default()` this is [`plan`].
+/// `planner.path_tolerance` as `plan` does. Consecutive legs must meet in one
+/// configuration, so a custom chain's leg starts only from its first clear IK solution at
+/// the start ([`first_clear_configuration`], what the tour's places take) and its joint-space
+/// route keeps the first clear solution at each end; otherwise, with `Verticals::default()`,
+/// this is [`plan`].
 ///
 /// # Errors
 /// As [`plan`].
 pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, PipelineError> {
+    plan_with(scenario, verticals, true)
+}
+
+/// [`plan`] (`tour_leg` false) and [`plan_leg`] (true).
+fn plan_with(
+    scenario: &Scenario,
+    verticals: Verticals,
+    tour_leg: bool,
+) -> Result<Outcome, PipelineError> {
     let spec = scenario
         .robot
         .as_ref()
@@ -1491,13 +1529,18 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
         replaced: None,
     };
     let branches = branches(scenario, &robot);
-    // A tour leg keeps the one start its place was computed with (`IkStart::Branch`), so
-    // that consecutive legs meet in the same configuration.
-    let starts = if verticals.none() {
-        ik_starts(scenario, &robot, &model)
-    } else {
-        branches.iter().copied().map(IkStart::Branch).collect()
-    };
+    // A custom chain's end configurations, computed once (the starts of its tool-space
+    // route and the ends of its joint-space route); the paper arm's, when its joint-space
+    // route runs. A tour leg keeps the first of each (what the tour's places take).
+    let chain_ends: Option<Ends> = robot.pitch_yaw().is_none().then(|| {
+        let (mut starts, mut goals) = joint_route_ends(scenario, &robot, &model);
+        if tour_leg {
+            starts.truncate(1);
+            goals.truncate(1);
+        }
+        (starts, goals)
+    });
+    let starts = ik_starts(&branches, chain_ends.as_ref());
     let tolerance = scenario.planner.path_tolerance_or_default();
     // A verified tool-space route, or the held joint-space route's motion where that is
     // faster ([`faster_held_route`]).
@@ -1650,7 +1693,7 @@ pub fn plan_leg(scenario: &Scenario, verticals: Verticals) -> Result<Outcome, Pi
         // The tool held first where the task asks for it (its orientation kept along the
         // whole motion), then free to tilt.
         let can_hold = scenario.task.tool.hold && robot.pitch_yaw().is_some();
-        let ends = joint_route_ends(scenario, &robot, &model);
+        let ends = chain_ends.unwrap_or_else(|| joint_route_ends(scenario, &robot, &model));
         for (hold, used) in [
             (true, PlannerUsed::JointSpaceHeld),
             (false, PlannerUsed::JointSpace),

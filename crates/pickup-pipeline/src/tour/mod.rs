@@ -309,7 +309,11 @@ fn tour_branch(s: &Scenario, robot: &Robot) -> Option<Branch> {
 }
 
 /// The configurations of a place, or why there are none: IK at the place and at the top of
-/// its vertical part, each pose clear of obstacles, ground and itself.
+/// its vertical part, each pose clear of obstacles, ground and itself. The paper's arm takes
+/// the tour's branch at both; a custom chain, at the place its first clear solution
+/// ([`run::first_clear_configuration`], where its legs start: `run::plan_leg`), and at the
+/// top the solution the IK reaches from it up the vertical part (the first numeric solution
+/// where none is clear, for the error).
 fn place(
     s: &Scenario,
     robot: &Robot,
@@ -320,10 +324,16 @@ fn place(
 ) -> Result<Place, String> {
     let f = crate::display::Format::new(s.units);
     let up = at + DVec3::Z * height;
-    let mut qs = Vec::with_capacity(2);
+    let mut qs: Vec<Vec<f64>> = Vec::with_capacity(2);
+    let clear = run::first_clear_configuration(s, robot, model, at);
     for (what, p) in [("the pick pose", at), ("the top of the approach", up)] {
+        let start = match (&clear, qs.first()) {
+            (Some(q), None) => IkStart::Configuration(q.clone()),
+            (Some(_), Some(below)) => IkStart::Configuration(below.clone()),
+            (None, _) => IkStart::Branch(branch),
+        };
         let q = robot
-            .path_ik_on(&[p], s.task.tool, &IkStart::Branch(branch))
+            .path_ik_on(&[p], s.task.tool, &start)
             .map_err(|e| {
                 let why = crate::display::kin_error(&f, &e.source);
                 format!("{what} {} is out of reach: {why}", f.point(p))

@@ -147,6 +147,24 @@ fn six_joint_arm() -> String {
 #[test]
 fn a_six_joint_arm_whose_first_ik_solution_is_under_the_ground_plans_on_another() {
     let s = scenario::parse(&six_joint_arm(), "six.toml", "six").expect("valid");
+    // The premise, re-checked here by FK: at the goal some solutions put a moving link
+    // point (not the base, not the tool tip) within the link radius of the ground, some none.
+    let robot =
+        pickup_pipeline::robot::Robot::from_spec(s.robot.as_ref().expect("robot")).expect("chain");
+    let under: Vec<bool> = robot
+        .ik_solutions(s.task.goal, s.task.tool)
+        .iter()
+        .map(|q| {
+            let points = robot.chain().link_points(q).expect("fk");
+            points[1..points.len() - 1]
+                .iter()
+                .any(|p| p.z < robot.link_radius)
+        })
+        .collect();
+    assert!(
+        under.iter().any(|&u| u) && under.iter().any(|&u| !u),
+        "{under:?}"
+    );
     let problems = run::geometry_problems(&s);
     assert!(problems.is_empty(), "{problems:?}");
     let o = run::plan(&s).expect("plan");
@@ -200,6 +218,33 @@ fn a_six_joint_arm_across_its_base_takes_the_joint_space_route() {
     ] {
         assert!((o.robot.tool_position(q).expect("fk") - p).length() < 1e-6);
     }
+}
+
+/// The same arm with a sphere round its goal's arm (scene 35 of the chain study has such
+/// an end): every one of the eight solutions collides, so the file is invalid, and the
+/// diagnostic names the key, describes four solutions and counts the rest.
+#[test]
+fn a_six_joint_arm_whose_every_solution_at_the_goal_collides_is_invalid() {
+    let text = six_joint_arm().replace(
+        "[[obstacles]]\nshape = \"cylinder\"\ncenter = [0.1, 0.45, 0.3]\nradius = 0.03\nheight = 0.6\n",
+        "[[obstacles]]\nshape = \"sphere\"\ncenter = [-0.3, 0.45, 0.45]\nradius = 0.3\n",
+    );
+    let s = scenario::parse(&text, "six.toml", "six").expect("valid");
+    let problems = run::geometry_problems(&s);
+    assert_eq!(problems.len(), 1, "{problems:?}");
+    assert_eq!(problems[0].key, "task.goal");
+    let message = &problems[0].message;
+    assert!(
+        message.contains("every allowed arm configuration"),
+        "{message}"
+    );
+    assert!(message.contains("numeric solution 4 of 8"), "{message}");
+    assert!(!message.contains("numeric solution 5 of 8"), "{message}");
+    assert!(
+        message.contains("and 4 more (`pickup ik` lists them)"),
+        "{message}"
+    );
+    assert!(matches!(run::plan(&s), Err(run::PipelineError::Invalid(_))));
 }
 
 /// A box at the upper arm's height that no tool-space motion on the elbow-up branch clears

@@ -92,6 +92,32 @@ fn capacity_three_is_never_slower_than_capacity_one() {
     assert!(f(&three["nearest"]["total_time"]) >= t3 - 1e-9);
 }
 
+/// The paper's arm written out as modified D-H links (test_support's custom arm): a custom
+/// chain, so every configuration comes from numeric IK, and a leg's end at a place (IK
+/// continued down onto it) and the next leg's start there (IK from the seeds) are two solves
+/// of one point. They must meet to 1e-9 rad; before the solutions were polished to 1e-12
+/// they differed by about 1e-8 and the tour failed ("the legs do not meet").
+#[test]
+fn a_custom_chains_legs_meet_at_every_place() {
+    let links = "[robot]\nconvention = \"modified\"\nlinks = [{ alpha = 0, a = 0, d = 24 }, \
+                 { alpha = -90, a = 0, d = 0 }, { alpha = 0, a = 33, d = 0 }, \
+                 { alpha = 0, a = 21, d = 0 }, { alpha = -90, a = 5, d = 9 }]\n\
+                 max_velocity = [120, 120, 120, 150, 150]\nmax_acceleration = [50, 50, 50, 75, 75]\n";
+    let text = field(&BALLS[..4], 2).replace("[robot]\npreset = \"paper-5dof\"\n", links);
+    assert!(text.contains("convention = \"modified\""));
+    let report = tour_json("tour-custom-chain", &text, &[]);
+    assert_eq!(report["status"], "verified");
+    assert_eq!(report["verification"]["verified"], true);
+    assert!(report["skipped"].as_array().expect("skipped").is_empty());
+    let picked: usize = report["trips"]
+        .as_array()
+        .expect("trips")
+        .iter()
+        .map(|t| t.as_array().expect("trip").len())
+        .sum();
+    assert_eq!(picked, 4);
+}
+
 /// Every order of `n` balls split into trips of at most `capacity`, the least total on
 /// `times` (brute force, independent of pick-tour).
 fn brute_force(n: usize, capacity: usize, dwell: f64, times: &BTreeMap<(Node, Node), f64>) -> f64 {
