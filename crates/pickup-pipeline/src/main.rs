@@ -711,8 +711,14 @@ fn ik(
             // alone is "numeric"), the first where a path from this point starts.
             let all = robot.ik_solutions(target.position, tool);
             let n = all.len();
-            match robot.path_ik(&[target.position], tool) {
-                _ if n > 0 => (
+            // None found: the path's IK, for its reason.
+            let none = if n == 0 {
+                robot.path_ik(&[target.position], tool).err()
+            } else {
+                None
+            };
+            match none {
+                None if n > 0 => (
                     all.into_iter()
                         .enumerate()
                         .map(|(k, q)| {
@@ -726,8 +732,8 @@ fn ik(
                         .collect(),
                     None,
                 ),
-                Ok(q) => (vec![(q[0].clone(), "numeric".into(), true)], None),
-                Err(e) => {
+                None => (Vec::new(), Some("numeric IK found no solution".to_string())),
+                Some(e) => {
                     let mut r = display::kin_error(&f, &e.source);
                     if !free {
                         r = format!("{r}; {FREE_HINT}");

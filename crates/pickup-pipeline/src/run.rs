@@ -564,10 +564,10 @@ fn ik_starts(branches: &[Option<Branch>], chain_ends: Option<&Ends>) -> Vec<IkSt
     }
 }
 
-/// The first of a custom chain's clear configurations at tool point `p` ([`end_configurations`]:
-/// the first in [`Robot::ik_solutions`]' order whose whole arm is clear), where a tour leg
-/// starts and a tour's place stands; `None` where none is clear (or the robot is the paper's
-/// arm, whose tours keep one branch).
+/// The first of a custom chain's clear configurations at tool point `p`
+/// ([`end_configurations`]: the first in [`Robot::ik_solutions`]' order whose whole arm is
+/// clear), where a tour leg starts and a tour's place stands; `None` where none is clear (or
+/// the robot is the paper's arm, whose tours keep one branch).
 pub(crate) fn first_clear_configuration(
     scenario: &Scenario,
     robot: &Robot,
@@ -1347,9 +1347,9 @@ fn branch_name(b: Branch) -> String {
 ///    every allowed configuration collides is invalid input.
 /// 2. The scenario's planner plans the tool point; the path is executed on each allowed
 ///    branch (paper's first; a custom chain: from each of its clear IK solutions at the
-///    start, [`Robot::ik_solutions`]) and verified with the whole arm. The first verified motion is
-///    kept: where the tool-only path is already clear for the arm, the result is what it
-///    has always been.
+///    start, [`Robot::ik_solutions`]) and verified with the whole arm. The first verified
+///    motion is kept: where the tool-only path is already clear for the arm, the result is
+///    what it has always been.
 /// 3. Otherwise, where the arm met an obstacle, the ground or itself (paper's arm), the
 ///    planner plans again with the whole arm ([`ToolSpaceArm`]'s fields) on each branch, and
 ///    RRT* (the scenario's `[planner]` RRT* options) when that planner does not reach the
