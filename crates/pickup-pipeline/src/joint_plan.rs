@@ -52,7 +52,8 @@ pub const JOINT_SMOOTHING_ROUNDS: usize = 150;
 /// motion differently and cannot certify a reading that touches zero.
 pub const JOINT_MARGIN: f64 = 1e-3;
 
-/// Most pairs of end configurations (start branch, goal branch) tried, nearest pairs first.
+/// Most pairs of end configurations (start branch, goal branch) tried, the caller's best
+/// ranked first (the pipeline's: the fastest rest-to-rest bound).
 pub const MAX_END_PAIRS: usize = 4;
 
 /// The whole arm's configuration space in scaled coordinates `u_k = s_k q_k` (m) of its free
@@ -324,7 +325,8 @@ pub struct JointSearch {
 }
 
 /// Plans a whole-arm motion in joint space from one of `starts` to one of `goals` (end
-/// configurations, rad; the caller's IK solutions): the pairs nearest first, at most
+/// configurations, rad; the caller's IK solutions): the pairs in increasing `rank` (the
+/// pipeline's: their rest-to-rest time bound; nearest in the arm's metric on a tie), at most
 /// [`MAX_END_PAIRS`], each with [`RrtConnect`] ([`JOINT_STEP`], [`JOINT_MAX_ITERATIONS`],
 /// [`JOINT_MAX_DEPTH`], greedy and then [`JOINT_SMOOTHING_ROUNDS`] random certified
 /// shortcuts; margin [`JOINT_MARGIN`] or half the ends' clearance, beyond the requirement the
@@ -342,12 +344,13 @@ pub fn plan_joint_space(
     goals: &[Vec<f64>],
     seed: u64,
     time_budget_s: f64,
+    rank: &dyn Fn(&[f64], &[f64]) -> f64,
 ) -> Result<JointSearch, PlanError> {
     let pairs: Vec<(&ArmSpace<'_>, &Vec<f64>, &Vec<f64>)> = starts
         .iter()
         .flat_map(|s| goals.iter().map(move |g| (space, s, g)))
         .collect();
-    plan_pairs(space, pairs, seed, time_budget_s)
+    plan_pairs(space, pairs, seed, time_budget_s, rank)
 }
 
 /// Largest |coupling residual| (rad) of a goal configuration for [`plan_held_joint_space`] to
@@ -370,6 +373,7 @@ pub fn plan_held_joint_space(
     goals: &[Vec<f64>],
     seed: u64,
     time_budget_s: f64,
+    rank: &dyn Fn(&[f64], &[f64]) -> f64,
 ) -> Result<JointSearch, PlanError> {
     let held: Vec<Option<(Vec<quintic::LinearCoupling>, ArmSpace<'_>)>> = starts
         .iter()
@@ -390,20 +394,27 @@ pub fn plan_held_joint_space(
         }
     }
     let free = ArmSpace::new(model);
-    plan_pairs(&free, pairs, seed, time_budget_s)
+    plan_pairs(&free, pairs, seed, time_budget_s, rank)
 }
 
-/// The loop of [`plan_joint_space`] over `(space, start, goal)` pairs (rad): nearest first in
-/// `metric`'s coordinates, at most [`MAX_END_PAIRS`], the first that reaches its goal.
+/// The loop of [`plan_joint_space`] over `(space, start, goal)` pairs (rad): lowest `rank`
+/// first (nearest in `metric`'s coordinates on a tie), at most [`MAX_END_PAIRS`], the first
+/// that reaches its goal.
 fn plan_pairs(
     metric: &ArmSpace<'_>,
     mut pairs: Vec<(&ArmSpace<'_>, &Vec<f64>, &Vec<f64>)>,
     seed: u64,
     time_budget_s: f64,
+    rank: &dyn Fn(&[f64], &[f64]) -> f64,
 ) -> Result<JointSearch, PlanError> {
     let gap = |s: &[f64], g: &[f64]| distance(&metric.to_coordinates(s), &metric.to_coordinates(g));
-    // Stable: equal distances keep the order of starts, then goals.
-    pairs.sort_by(|a, b| gap(a.1, a.2).total_cmp(&gap(b.1, b.2)));
+    // The caller's rank first, the distance in `metric` on a tie; stable: equal keys keep
+    // the order of starts, then goals.
+    pairs.sort_by(|a, b| {
+        rank(a.1, a.2)
+            .total_cmp(&rank(b.1, b.2))
+            .then_with(|| gap(a.1, a.2).total_cmp(&gap(b.1, b.2)))
+    });
     let mut time_limited = false;
     for (rank, (space, start, goal)) in pairs.into_iter().take(MAX_END_PAIRS).enumerate() {
         let (start, goal) = (space.to_coordinates(start), space.to_coordinates(goal));

@@ -1060,11 +1060,26 @@ fn plan_joint_route(
 ) -> Result<Option<Attempt>, PipelineError> {
     let space = ArmSpace::new(model);
     let rrt = &scenario.planner.rrt;
+    // End pairs are tried fastest first: by their rest-to-rest time bound under all the
+    // limits (the chain study: 58 verified plans of 60 against 56 nearest first in the arm's
+    // metric; docs/PLANNERS.md).
+    let bound = |s: &[f64], g: &[f64]| {
+        quintic::rest_to_rest::limited_common_time(s, g, &spec.limits).unwrap_or(f64::INFINITY)
+    };
+    let rank: &dyn Fn(&[f64], &[f64]) -> f64 = &bound;
     let search = if hold {
         let couplings_of = |q: &[f64]| tool_couplings(robot, scenario.task.tool, q).ok();
-        plan_held_joint_space(model, &couplings_of, starts, goals, seed, rrt.time_budget_s)?
+        plan_held_joint_space(
+            model,
+            &couplings_of,
+            starts,
+            goals,
+            seed,
+            rrt.time_budget_s,
+            rank,
+        )?
     } else {
-        plan_joint_space(&space, starts, goals, seed, rrt.time_budget_s)?
+        plan_joint_space(&space, starts, goals, seed, rrt.time_budget_s, rank)?
     };
     time_limited.set(time_limited.get() | search.time_limited);
     let Some(plan) = search.plan else {
