@@ -176,18 +176,24 @@ impl Robot {
                     q.to_vec()
                 }
                 Kinematics::Chain(chain) => {
-                    let goal = match target.approach() {
-                        Ok(approach) if tool.constrain_approach => {
-                            NumericTarget::with_approach(point, approach)
-                        }
-                        _ => NumericTarget::position(point),
-                    };
+                    let goal = numeric_target(&target, tool);
                     numeric_ik(chain, &goal, out.last().map(Vec::as_slice).or(seed)).map_err(err)?
                 }
             };
             out.push(q);
         }
         Ok(out)
+    }
+}
+
+/// What a custom chain's numeric IK meets at `target`: the position and, where the task
+/// constrains it (and the pitch gives one), the approach direction; never the yaw.
+fn numeric_target(target: &PitchYawTarget, tool: ToolSpec) -> NumericTarget {
+    match target.approach() {
+        Ok(approach) if tool.constrain_approach => {
+            NumericTarget::with_approach(target.position, approach)
+        }
+        _ => NumericTarget::position(target.position),
     }
 }
 
@@ -307,12 +313,7 @@ impl Robot {
                 })
                 .unwrap_or_default(),
             Kinematics::Chain(chain) => {
-                let goal = match target.approach() {
-                    Ok(approach) if tool.constrain_approach => {
-                        NumericTarget::with_approach(point, approach)
-                    }
-                    _ => NumericTarget::position(point),
-                };
+                let goal = numeric_target(&target, tool);
                 let mut out: Vec<(Vec<f64>, Vec<DVec3>)> = Vec::new();
                 for k in 0..=SOLUTION_SEEDS {
                     if out.len() >= MAX_NUMERIC_SOLUTIONS {

@@ -575,7 +575,8 @@ pub(crate) fn first_clear_configuration(
     p: DVec3,
 ) -> Option<Vec<f64>> {
     robot.pitch_yaw().is_none().then_some(())?;
-    end_configurations(scenario, robot, &ArmSpace::new(model), p)
+    let candidates = EndCandidates::new(scenario, robot);
+    end_configurations(&candidates, &ArmSpace::new(model), p)
         .into_iter()
         .next()
 }
@@ -903,23 +904,48 @@ pub fn densify_joints(
     Ok((path, joints))
 }
 
-/// The end configurations the joint-space route may start or end in at tool point `p`: the
-/// paper's arm, every IK solution within limits on an allowed branch (`task.branch`; auto
-/// allows every branch, the shoulder reaching back included); another chain, its distinct
-/// numeric IK solutions ([`Robot::ik_solutions`]). Only configurations whose whole arm is
-/// clear.
-fn end_configurations(
-    scenario: &Scenario,
-    robot: &Robot,
-    space: &ArmSpace<'_>,
-    p: DVec3,
-) -> Vec<Vec<f64>> {
-    let tool = scenario.task.tool;
-    let candidates: Vec<Vec<f64>> = match robot.pitch_yaw() {
-        Some(arm) => {
-            let allowed = branches(scenario, robot);
-            arm.ik(&PitchYawTarget::new(p, tool.pitch, tool.yaw))
-                .map(|solutions| {
+/// The allowed end configurations at a tool point, each with its name in the end check's
+/// diagnostic: the paper's arm, every IK solution within limits on an allowed branch
+/// (`task.branch`; auto allows every branch, the shoulder reaching back included); another
+/// chain, its distinct numeric IK solutions ([`Robot::ik_solutions`]). `None` where there is
+/// none (the reachability check reports that). Each point's are computed once per
+/// `EndCandidates` (the end check and the joint-space route's ends share them).
+struct EndCandidates<'a> {
+    scenario: &'a Scenario,
+    robot: &'a Robot,
+    memo: std::cell::RefCell<Vec<(DVec3, Option<Named>)>>,
+}
+
+/// Configurations (rad), each with its name in a diagnostic.
+type Named = Vec<(String, Vec<f64>)>;
+
+impl<'a> EndCandidates<'a> {
+    fn new(scenario: &'a Scenario, robot: &'a Robot) -> EndCandidates<'a> {
+        EndCandidates {
+            scenario,
+            robot,
+            memo: std::cell::RefCell::new(Vec::new()),
+        }
+    }
+
+    /// The named configurations at `p` (see the type).
+    fn at(&self, p: DVec3) -> Option<Named> {
+        if let Some((_, known)) = self.memo.borrow().iter().find(|(q, _)| *q == p) {
+            return known.clone();
+        }
+        let found = self.compute(p);
+        self.memo.borrow_mut().push((p, found.clone()));
+        found
+    }
+
+    fn compute(&self, p: DVec3) -> Option<Named> {
+        let (scenario, robot) = (self.scenario, self.robot);
+        let tool = scenario.task.tool;
+        match robot.pitch_yaw() {
+            Some(arm) => {
+                let solutions = arm.ik(&PitchYawTarget::new(p, tool.pitch, tool.yaw)).ok()?;
+                let allowed = branches(scenario, robot);
+                Some(
                     solutions
                         .iter()
                         .filter(|s| s.within_limits)
@@ -927,15 +953,45 @@ fn end_configurations(
                             scenario.task.branch == BranchChoice::Auto
                                 || allowed.contains(&Some(s.branch))
                         })
-                        .map(|s| s.q.to_vec())
+                        .map(|s| (branch_name(s.branch), s.q.to_vec()))
+                        .collect(),
+                )
+            }
+            None => {
+                let solutions = robot.ik_solutions(p, tool);
+                let n = solutions.len();
+                (n > 0).then(|| {
+                    solutions
+                        .into_iter()
+                        .enumerate()
+                        .map(|(k, q)| {
+                            // `pickup ik`'s names ("numeric k").
+                            let name = if n == 1 {
+                                "the IK solution".to_string()
+                            } else {
+                                format!("numeric solution {} of {n}", k + 1)
+                            };
+                            (name, q)
+                        })
                         .collect()
                 })
-                .unwrap_or_default()
+            }
         }
-        None => robot.ik_solutions(p, tool),
-    };
+    }
+}
+
+/// The end configurations the joint-space route may start or end in at tool point `p`
+/// ([`EndCandidates`]) whose whole arm is clear.
+fn end_configurations(
+    candidates: &EndCandidates<'_>,
+    space: &ArmSpace<'_>,
+    p: DVec3,
+) -> Vec<Vec<f64>> {
     candidates
+        .at(p)
+        .unwrap_or_default()
         .into_iter()
+        .map(|(_, q)| q)
         .filter(|q| space.clearance(&space.to_coordinates(q)) >= 0.0)
         .collect()
 }
@@ -983,7 +1039,7 @@ fn faster_held_route(
     let total = outcome.timing.total();
     // The least bound over the end configurations any route may take (the outcome's own
     // among them), so that a route ending on another branch is not ruled out by this one's.
-    let ends = joint_route_ends(scenario, robot, model);
+    let ends = joint_route_ends(&EndCandidates::new(scenario, robot), model);
     let (starts, goals) = &ends;
     let (first, last) = (outcome.joints.first()?, outcome.joints.last()?);
     let bound = std::iter::once((first, last))
@@ -1031,11 +1087,12 @@ type Ends = (Vec<Vec<f64>>, Vec<Vec<f64>>);
 
 /// The [`Ends`] of the task, computed once for every joint-space run and bound that needs
 /// them.
-fn joint_route_ends(scenario: &Scenario, robot: &Robot, model: &ArmModel<'_>) -> Ends {
+fn joint_route_ends(candidates: &EndCandidates<'_>, model: &ArmModel<'_>) -> Ends {
     let space = ArmSpace::new(model);
+    let task = &candidates.scenario.task;
     (
-        end_configurations(scenario, robot, &space, scenario.task.start),
-        end_configurations(scenario, robot, &space, scenario.task.goal),
+        end_configurations(candidates, &space, task.start),
+        end_configurations(candidates, &space, task.goal),
     )
 }
 
@@ -1208,56 +1265,17 @@ pub fn end_pose_problems(scenario: &Scenario) -> Vec<Diagnostic> {
     let Ok(model) = arm_model(scenario, &robot, &refs, keys, ground) else {
         return Vec::new();
     };
-    end_pose_problems_with(scenario, &robot, &model)
+    end_pose_problems_with(&EndCandidates::new(scenario, &robot), &model)
 }
 
-fn end_pose_problems_with(
-    scenario: &Scenario,
-    robot: &Robot,
-    model: &ArmModel<'_>,
-) -> Vec<Diagnostic> {
+fn end_pose_problems_with(candidates: &EndCandidates<'_>, model: &ArmModel<'_>) -> Vec<Diagnostic> {
+    let (scenario, robot) = (candidates.scenario, candidates.robot);
     let lu = scenario.units.length.symbol();
     let clearance = scenario.planner.clearance;
     let mut out = Vec::new();
     for (key, p) in task_ends(scenario) {
-        let tool = scenario.task.tool;
-        let configurations: Vec<(String, Vec<f64>)> = match robot.pitch_yaw() {
-            Some(arm) => {
-                let Ok(solutions) = arm.ik(&PitchYawTarget::new(p, tool.pitch, tool.yaw)) else {
-                    continue;
-                };
-                let allowed = branches(scenario, robot);
-                solutions
-                    .iter()
-                    .filter(|s| s.within_limits)
-                    .filter(|s| {
-                        scenario.task.branch == BranchChoice::Auto
-                            || allowed.contains(&Some(s.branch))
-                    })
-                    .map(|s| (branch_name(s.branch), s.q.to_vec()))
-                    .collect()
-            }
-            None => {
-                let solutions = robot.ik_solutions(p, tool);
-                if solutions.is_empty() {
-                    // No solution at all: the reachability check reports it.
-                    continue;
-                }
-                let n = solutions.len();
-                solutions
-                    .into_iter()
-                    .enumerate()
-                    .map(|(k, q)| {
-                        // `pickup ik`'s names ("numeric k").
-                        let name = if n == 1 {
-                            "the IK solution".to_string()
-                        } else {
-                            format!("numeric solution {} of {n}", k + 1)
-                        };
-                        (name, q)
-                    })
-                    .collect()
-            }
+        let Some(configurations) = candidates.at(p) else {
+            continue;
         };
         let mut worst = Vec::new();
         let mut clear = configurations.is_empty();
@@ -1516,7 +1534,8 @@ fn plan_with(
     let (keys, ground) = split_obstacles(&scenario.obstacles);
     let refs: Vec<&dyn DistanceField> = keys.iter().map(|&i| fields[i].as_ref()).collect();
     let model = arm_model(scenario, &robot, &refs, keys, ground)?;
-    let problems = end_pose_problems_with(scenario, &robot, &model);
+    let candidates = EndCandidates::new(scenario, &robot);
+    let problems = end_pose_problems_with(&candidates, &model);
     if !problems.is_empty() {
         return Err(PipelineError::Invalid(ScenarioError {
             origin: scenario.name.clone(),
@@ -1548,7 +1567,7 @@ fn plan_with(
     // route and the ends of its joint-space route); the paper arm's, when its joint-space
     // route runs. A tour leg keeps the first of each (what the tour's places take).
     let chain_ends: Option<Ends> = robot.pitch_yaw().is_none().then(|| {
-        let (mut starts, mut goals) = joint_route_ends(scenario, &robot, &model);
+        let (mut starts, mut goals) = joint_route_ends(&candidates, &model);
         if tour_leg {
             starts.truncate(1);
             goals.truncate(1);
@@ -1708,7 +1727,7 @@ fn plan_with(
         // The tool held first where the task asks for it (its orientation kept along the
         // whole motion), then free to tilt.
         let can_hold = scenario.task.tool.hold && robot.pitch_yaw().is_some();
-        let ends = chain_ends.unwrap_or_else(|| joint_route_ends(scenario, &robot, &model));
+        let ends = chain_ends.unwrap_or_else(|| joint_route_ends(&candidates, &model));
         for (hold, used) in [
             (true, PlannerUsed::JointSpaceHeld),
             (false, PlannerUsed::JointSpace),
