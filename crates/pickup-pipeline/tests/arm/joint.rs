@@ -130,6 +130,16 @@ fn a_custom_chain_whose_elbow_hits_a_sphere_takes_the_tool_path_on_its_other_elb
     assert!((o.robot.tool_position(last).expect("fk") - s.task.goal).length() < 1e-6);
 }
 
+/// The plan starts and ends where the task says (FK of its first and last joints).
+fn assert_ends_at_the_task(o: &Outcome, s: &Scenario) {
+    for (q, p) in [
+        (o.joints.first().expect("joints"), s.task.start),
+        (o.joints.last().expect("joints"), s.task.goal),
+    ] {
+        assert!((o.robot.tool_position(q).expect("fk") - p).length() < 1e-6);
+    }
+}
+
 /// A six-joint arm of the UR5's shape (standard D-H, 3 cm links) over the ground, a pole
 /// between start and goal. Of its eight solutions at the goal (`Robot::ik_solutions`), some
 /// put the elbow under the ground (the only one the pipeline took before it searched for
@@ -180,12 +190,7 @@ fn a_six_joint_arm_whose_first_ik_solution_is_under_the_ground_plans_on_another(
         let pose = o.robot.chain().fk(q).expect("fk");
         assert!(pose.matrix3.z_axis.dot(DVec3::NEG_Z) > 1.0 - 1e-6);
     }
-    for (q, p) in [
-        (o.joints.first().expect("joints"), s.task.start),
-        (o.joints.last().expect("joints"), s.task.goal),
-    ] {
-        assert!((o.robot.tool_position(q).expect("fk") - p).length() < 1e-6);
-    }
+    assert_ends_at_the_task(&o, &s);
 }
 
 /// The same arm over the ground alone, start and goal on either side of the base (scene 59
@@ -212,12 +217,7 @@ fn a_six_joint_arm_across_its_base_takes_the_joint_space_route() {
     let json = serde_json::to_value(report::json(&o)).expect("json");
     assert_eq!(json["planner_used"], "rrt-connect (whole arm, joint space)");
     assert_eq!(json["planner"]["method"], "rrt-connect");
-    for (q, p) in [
-        (o.joints.first().expect("joints"), s.task.start),
-        (o.joints.last().expect("joints"), s.task.goal),
-    ] {
-        assert!((o.robot.tool_position(q).expect("fk") - p).length() < 1e-6);
-    }
+    assert_ends_at_the_task(&o, &s);
 }
 
 /// The same arm with a sphere round its goal's arm (scene 35 of the chain study has such
