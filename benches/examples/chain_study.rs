@@ -3,7 +3,8 @@
 //! numeric IK.
 //!
 //! `cargo run --release -p pickup-benches --example chain_study [-- SCENES]` (default 60;
-//! `STUDY_VERBOSE=1` prints every scene, `STUDY_TOML=K` prints scene K's file only).
+//! `STUDY_VERBOSE=1` prints every scene, `STUDY_TOML=K` prints scene K's file only,
+//! `STUDY_LIMIT=L` gives every joint the position limits ±L deg instead of ±180 deg).
 //!
 //! Each scene: the arm (standard D-H, 3 cm links, Table 1-like limits) over the ground, the
 //! tool pointing down at start and goal 5 cm above the ground, 30 to 70 cm from the base
@@ -47,8 +48,12 @@ fn scene(k: u64) -> String {
         }
         b = end(&mut rng);
     }
+    let arm = match std::env::var("STUDY_LIMIT") {
+        Ok(l) => ARM.replace("{ alpha", &format!("{{ min = -{l}, max = {l}, alpha")),
+        Err(_) => ARM.to_string(),
+    };
     let mut text = format!(
-        "name = \"chain-{k:02}\"\n[units]\nlength = \"m\"\nangle = \"deg\"\n{ARM}[task]\n\
+        "name = \"chain-{k:02}\"\n[units]\nlength = \"m\"\nangle = \"deg\"\n{arm}[task]\n\
          start = [{:.4}, {:.4}, {:.4}]\ngoal = [{:.4}, {:.4}, {:.4}]\n",
         a[0], a[1], a[2], b[0], b[1], b[2]
     );

@@ -112,7 +112,7 @@ fn plan_one(base: &Scenario, motion: Motion, jerk: bool) -> (Plan, Vec<Vec<f64>>
                 o.timing
                     .fallback
                     .clone()
-                    .map(|f| format!("fallback: {f}"))
+                    .map(|f| format!("fallback: {}", f.reason))
                     .unwrap_or_default()
             } else {
                 o.verification.violations(o.scenario.units).join("; ")

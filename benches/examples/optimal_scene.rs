@@ -72,7 +72,7 @@ fn main() {
         o.whole_arm
     );
     if let Some(f) = &o.timing.fallback {
-        println!("fallback: {f}");
+        println!("fallback: {}", f.reason);
     }
     if let Some(r) = &o.timing.spline {
         println!("report: {r:?}");

@@ -111,8 +111,13 @@ pub struct JsonReport {
     pub joints: Vec<Vec<f64>>,
     /// Timing method (`cosine-ga`, `fixed-ga`, `linear-ga`, `exact`).
     pub timing_method: String,
-    /// `rest-to-rest`, `via`, `smooth` or `optimal`.
+    /// The motion that ran: `rest-to-rest`, `via`, `smooth` or `optimal` (the scenario's
+    /// `timing.motion`, unless `motion_fallback` says otherwise).
     pub motion: String,
+    /// Where the scenario's motion did not run: the motion it asked for and why; absent
+    /// otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motion_fallback: Option<JsonMotionFallback>,
     /// The spline's knots and pieces (`smooth` and `optimal` motion only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub spline: Option<JsonSpline>,
@@ -472,6 +477,15 @@ pub struct JsonReplacedRoute {
     pub total_time: f64,
 }
 
+/// The motion a fallback replaced ([`JsonReport::motion_fallback`]).
+#[derive(Debug, Clone, Serialize)]
+pub struct JsonMotionFallback {
+    /// The scenario's `timing.motion`.
+    pub asked: String,
+    /// Why it did not run (the console's sentence).
+    pub reason: String,
+}
+
 /// Builds the JSON report of an outcome.
 #[must_use]
 pub fn json(o: &Outcome) -> JsonReport {
@@ -518,7 +532,17 @@ pub fn json(o: &Outcome) -> JsonReport {
             .map(|q| q.iter().map(|&a| f.angle_number(a)).collect())
             .collect(),
         timing_method: s.timing.method.name().into(),
-        motion: s.timing.motion.name().into(),
+        motion: o
+            .timing
+            .fallback
+            .as_ref()
+            .map_or(s.timing.motion, |f| f.motion)
+            .name()
+            .into(),
+        motion_fallback: o.timing.fallback.as_ref().map(|f| JsonMotionFallback {
+            asked: s.timing.motion.name().into(),
+            reason: f.reason.clone(),
+        }),
         spline: spline_json(o, &f),
         lower_bound_time: bound.map(|b| time(b.time)),
         lower_bound_joint: bound.map(|b| b.joint + 1),

@@ -21,7 +21,7 @@ use crate::robot::{IkStart, Robot};
 use crate::scenario::{
     BranchChoice, Motion, Obstacle, PlannerMethod, PlannerSpec, Scenario, ScenarioError,
 };
-use crate::timing::{PathTiming, TimingError, time_path};
+use crate::timing::{MotionFallback, PathTiming, TimingError, time_path};
 use crate::verify::{MAX_SAMPLES, Verification, VerifyError, verify};
 
 /// Why the pipeline stopped.
@@ -688,7 +688,10 @@ fn time_path_within(
             }
             Err(reason) => {
                 timing_spec.motion = Motion::Smooth;
-                fallback = Some(reason);
+                fallback = Some(MotionFallback {
+                    motion: Motion::Smooth,
+                    reason,
+                });
             }
         }
     }
@@ -837,6 +840,14 @@ impl Attempt {
 /// ([`densify_joints`]; the midpoints lie on certified edges), timing, the trajectory (with
 /// via-point motion, pieces whose executed tool path strays are split in joint space and timed
 /// again), verification.
+///
+/// A `smooth` or `via` motion passes through the configurations but leaves the straight
+/// edges between them (it rounds the path's corners), so its arm can meet what the edges
+/// pass closely. Where it does, the pieces where it meets something are split at their
+/// joint-space midpoints (on the certified edges: the motion's detour from an edge shrinks
+/// with its piece) and the path is timed again, at most `corner_rounds` times
+/// ([`MAX_CORNER_ROUNDS`]); if the motion still collides, it is timed `rest-to-rest`, which
+/// follows the certified edges, and the timing says why ([`PathTiming::fallback`]).
 #[allow(clippy::too_many_arguments)]
 fn execute_joints(
     scenario: &Scenario,
@@ -846,18 +857,157 @@ fn execute_joints(
     planner_run: PlannerRun,
     waypoints: Vec<Vec<f64>>,
     tolerance: f64,
+    corner_rounds: usize,
 ) -> Result<Attempt, PipelineError> {
     let (path, joints) = densify_joints(robot, waypoints, tolerance)?;
     let refine = |_: &[DVec3], joints: &[Vec<f64>], split: &[bool]| {
-        let next = split_where(joints, split, |a: &Vec<f64>, b: &Vec<f64>| {
-            a.iter().zip(b).map(|(x, y)| 0.5 * (x + y)).collect()
-        });
+        let next = split_where(joints, split, |a, b| midpoint(a, b));
         Ok((tool_points(robot, &next)?, next))
     };
-    let timed = time_path_within(
-        scenario, robot, spec, model, path, joints, tolerance, true, &refine,
+    let on_edges = (path.clone(), joints.clone());
+    let mut current = (path, joints);
+    let mut rounds = 0;
+    loop {
+        let timed = time_path_within(
+            scenario, robot, spec, model, current.0, current.1, tolerance, true, &refine,
+        )?;
+        let attempt = finish_attempt(scenario, robot, model, planner_run.clone(), timed)?;
+        let ran = attempt
+            .timing
+            .fallback
+            .as_ref()
+            .map_or(scenario.timing.motion, |f| f.motion);
+        // `rest-to-rest` follows the edges; a certified `optimal` motion is verified.
+        if attempt.verification.collision_free() || !matches!(ran, Motion::Smooth | Motion::Via) {
+            return Ok(attempt);
+        }
+        let split = colliding_pieces(scenario, model, &attempt)?;
+        let room = MAX_PATH_POINTS.saturating_sub(attempt.joints.len());
+        let wanted = split.iter().filter(|&&s| s).count();
+        if rounds >= corner_rounds || wanted == 0 || wanted > room {
+            return rest_to_rest_on_edges(
+                scenario,
+                robot,
+                spec,
+                model,
+                planner_run,
+                on_edges,
+                &attempt,
+                rounds,
+            );
+        }
+        rounds += 1;
+        let next = split_where(&attempt.joints, &split, |a, b| midpoint(a, b));
+        current = (tool_points(robot, &next)?, next);
+    }
+}
+
+/// Most rounds of [`execute_joints`] that split the pieces of a joint-space path where the
+/// timed motion's arm meets something, before the motion is timed `rest-to-rest`.
+pub const MAX_CORNER_ROUNDS: usize = 4;
+
+/// The joint-space midpoint of two configurations.
+fn midpoint(a: &[f64], b: &[f64]) -> Vec<f64> {
+    a.iter().zip(b).map(|(x, y)| 0.5 * (x + y)).collect()
+}
+
+/// The pieces of `attempt`'s trajectory (one per pair of consecutive `attempt.joints`)
+/// where the whole arm is below its required clearance, above the ground or clear of
+/// itself at a sample ([`ArmClearance`] at the output's sample rate), and the piece of
+/// every collision the verification found between samples.
+fn colliding_pieces(
+    scenario: &Scenario,
+    model: &ArmModel<'_>,
+    attempt: &Attempt,
+) -> Result<Vec<bool>, PipelineError> {
+    use quintic::ConfigConstraint;
+    let pieces = attempt.joints.len().saturating_sub(1);
+    let starts = attempt.trajectory.segment_starts();
+    let piece_at = |t: f64| {
+        starts
+            .partition_point(|&s| s <= t)
+            .saturating_sub(1)
+            .min(pieces.saturating_sub(1))
+    };
+    let mut split = vec![false; pieces];
+    let clearance = ArmClearance::new(model);
+    let samples = attempt
+        .trajectory
+        .sample(scenario.output.sample_rate)
+        .map_err(|e| PipelineError::Verify(e.into()))?;
+    for sample in samples {
+        if clearance.clearance(&sample.position) < 0.0 {
+            split[piece_at(sample.t)] = true;
+        }
+    }
+    for finding in attempt.verification.findings(scenario.units) {
+        if !finding.check.is_limit() {
+            split[piece_at(finding.site.time())] = true;
+        }
+    }
+    Ok(split)
+}
+
+/// The fallback of [`execute_joints`]: the joint-space path `on_edges` (tool points and
+/// configurations) timed `rest-to-rest`, with the reason (`attempt`'s collision after
+/// `rounds` rounds of splitting).
+#[allow(clippy::too_many_arguments)]
+fn rest_to_rest_on_edges(
+    scenario: &Scenario,
+    robot: &Robot,
+    spec: &crate::scenario::RobotSpec,
+    model: &ArmModel<'_>,
+    planner_run: PlannerRun,
+    (path, joints): (Vec<DVec3>, Vec<Vec<f64>>),
+    attempt: &Attempt,
+    rounds: usize,
+) -> Result<Attempt, PipelineError> {
+    let ran = attempt
+        .timing
+        .fallback
+        .as_ref()
+        .map_or(scenario.timing.motion, |f| f.motion);
+    let collision = attempt
+        .verification
+        .findings(scenario.units)
+        .into_iter()
+        .find(|f| !f.check.is_limit())
+        .map_or_else(|| "a collision".to_string(), |f| f.message);
+    let sentence = format!(
+        "`{}` left the joint-space path's certified edges ({collision}; {rounds} round(s) of \
+         splitting the pieces did not clear it); timed as `rest-to-rest`, which follows them",
+        ran.name()
+    );
+    let reason = match &attempt.timing.fallback {
+        Some(f) => format!("{}; then {sentence}", f.reason),
+        None => sentence,
+    };
+    let mut timing_spec = scenario.timing.clone();
+    timing_spec.motion = Motion::RestToRest;
+    // Rest-to-rest motion is never refined (it follows the edges).
+    let keep =
+        |path: &[DVec3], joints: &[Vec<f64>], _: &[bool]| Ok((path.to_vec(), joints.to_vec()));
+    let (path, joints, mut timing, trajectory) = time_path_refined(
+        scenario,
+        robot,
+        spec,
+        &timing_spec,
+        (path, joints),
+        f64::INFINITY,
+        false,
+        &keep,
     )?;
-    finish_attempt(scenario, robot, model, planner_run, timed)
+    timing.fallback = Some(MotionFallback {
+        motion: Motion::RestToRest,
+        reason,
+    });
+    finish_attempt(
+        scenario,
+        robot,
+        model,
+        planner_run,
+        (path, joints, timing, trajectory),
+    )
 }
 
 /// The tool point (m) at every configuration.
@@ -896,9 +1046,7 @@ pub fn densify_joints(
         if wanted == 0 || wanted > room {
             break;
         }
-        joints = split_where(&joints, &split, |a: &Vec<f64>, b: &Vec<f64>| {
-            a.iter().zip(b).map(|(x, y)| 0.5 * (x + y)).collect()
-        });
+        joints = split_where(&joints, &split, |a, b| midpoint(a, b));
         path = tool_points(robot, &joints)?;
     }
     Ok((path, joints))
@@ -1070,6 +1218,7 @@ fn faster_held_route(
             true,
             seed,
             clock_fired,
+            MAX_CORNER_ROUNDS,
         ) else {
             continue;
         };
@@ -1102,7 +1251,8 @@ fn joint_route_ends(candidates: &EndCandidates<'_>, model: &ArmModel<'_>) -> End
 /// ([`joint_route_ends`]). With `hold`, the run searches only the configurations that keep
 /// the tool's orientation ([`plan_held_joint_space`] with [`tool_couplings`] of each start).
 /// `seed` seeds the search (`planner.rrt.seed` on the route itself). `time_limited` is set
-/// when the wall-clock safety net stopped a run.
+/// when the wall-clock safety net stopped a run. `corner_rounds`: [`execute_joints`]
+/// ([`MAX_CORNER_ROUNDS`] on every route).
 #[allow(clippy::too_many_arguments)]
 fn plan_joint_route(
     scenario: &Scenario,
@@ -1114,6 +1264,7 @@ fn plan_joint_route(
     hold: bool,
     seed: u64,
     time_limited: &Cell<bool>,
+    corner_rounds: usize,
 ) -> Result<Option<Attempt>, PipelineError> {
     let space = ArmSpace::new(model);
     let rrt = &scenario.planner.rrt;
@@ -1152,7 +1303,17 @@ fn plan_joint_route(
         ..apf_plan::Stats::default()
     };
     let run = PlannerRun::reached(scenario.planner.method, path, min_clearance, stats);
-    execute_joints(scenario, robot, spec, model, run, plan.path, tolerance).map(Some)
+    execute_joints(
+        scenario,
+        robot,
+        spec,
+        model,
+        run,
+        plan.path,
+        tolerance,
+        corner_rounds,
+    )
+    .map(Some)
 }
 
 /// When a whole-arm path's executed motion still collides (the arm strays from the
@@ -1746,6 +1907,7 @@ fn plan_with(
                 hold,
                 seed,
                 &clock_fired,
+                MAX_CORNER_ROUNDS,
             ) && a.verified()
             {
                 return Ok(finish(a, used));
@@ -1764,3 +1926,6 @@ fn plan_with(
         })),
     }
 }
+
+#[cfg(test)]
+mod tests;

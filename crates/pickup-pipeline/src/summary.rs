@@ -151,11 +151,13 @@ fn slowest_joint(
 #[must_use]
 pub fn motion_line(o: &Outcome) -> String {
     let total = o.timing.total();
-    // The motion that ran: `optimal` falls back to `smooth` where it cannot apply (the
-    // fallback line says why).
-    let name = match o.timing.fallback {
-        Some(_) => "smooth (in place of optimal)",
-        None => o.scenario.timing.motion.name(),
+    // The motion that ran: `optimal` falls back to `smooth` where it cannot apply, a
+    // joint-space path's motion to `rest-to-rest` where it cut a corner (the fallback line
+    // says why).
+    let asked = o.scenario.timing.motion.name();
+    let name = match &o.timing.fallback {
+        Some(f) => format!("{} (in place of {asked})", f.motion.name()),
+        None => asked.to_string(),
     };
     let ratio = |b: LowerBound| {
         b.ratio(total)
@@ -415,8 +417,8 @@ pub fn verdict(o: &Outcome) -> Verdict {
             display::ratio(v.max_acceleration_ratio())
         ),
     ];
-    // Where `optimal` could not apply, the console says why (the motion ran as `smooth`).
-    lines.splice(1..1, o.timing.fallback.clone());
+    // Where the asked motion did not run, the console says why.
+    lines.splice(1..1, o.timing.fallback.iter().map(|f| f.reason.clone()));
     match (v.tool, v.links) {
         (Some(t), Some(l)) => lines.push(format!(
             "tool clearance min {} (certified >= {}); arm clearance min {} (certified >= {})",

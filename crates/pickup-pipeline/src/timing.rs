@@ -153,9 +153,20 @@ pub struct PathTiming {
     pub accelerations: Vec<Vec<f64>>,
     /// What the minimum-time spline optimiser did (`smooth` and `optimal` motion).
     pub spline: Option<quintic::SplineReport>,
-    /// Why the motion the scenario asked for was replaced (`optimal` falling back to
-    /// `smooth`); `None` when it was not.
-    pub fallback: Option<String>,
+    /// The motion that ran in place of the one the scenario asked for, and why; `None`
+    /// when the asked motion ran.
+    pub fallback: Option<MotionFallback>,
+}
+
+/// A motion that replaced the scenario's (`optimal` falling back to `smooth` where it
+/// cannot apply; a joint-space path's `smooth` or `via` motion timed `rest-to-rest` where
+/// it cut a corner of the path into an obstacle).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MotionFallback {
+    /// The motion that ran.
+    pub motion: Motion,
+    /// Why, one sentence per replacement (the last names the motion that ran).
+    pub reason: String,
 }
 
 impl PathTiming {

@@ -153,7 +153,9 @@ fn a_custom_chain_with_the_tool_held_falls_back_to_smooth_and_says_why() {
         .unwrap();
     assert_eq!(s.timing.motion, Motion::Optimal, "the default motion");
     let o = plan(&s).expect("plans");
-    let reason = o.timing.fallback.clone().expect("a fallback");
+    let fallback = o.timing.fallback.clone().expect("a fallback");
+    assert_eq!(fallback.motion, Motion::Smooth);
+    let reason = fallback.reason;
     assert!(
         reason.contains("not a linear function") && reason.contains("smooth"),
         "{reason}"
