@@ -1303,6 +1303,17 @@ fn plan_joint_route(
         ..apf_plan::Stats::default()
     };
     let run = PlannerRun::reached(scenario.planner.method, path, min_clearance, stats);
+    // The tool-free route's motion is free to tilt the tool too: `optimal` then applies
+    // (without couplings) where it could not hold a custom chain's tool.
+    let freed;
+    let scenario = if hold || !scenario.task.tool.hold {
+        scenario
+    } else {
+        let mut s = scenario.clone();
+        s.task.tool.hold = false;
+        freed = s;
+        &freed
+    };
     execute_joints(
         scenario,
         robot,

@@ -1,7 +1,8 @@
 //! The joint-space route's corner rounds ([`execute_joints`]), on scene 46 of
 //! `benches/examples/chain_study.rs`: a UR5-shaped arm over the ground between two poles,
 //! whose tool path collides and whose joint-space path's `smooth` motion, rounding the
-//! path's corners, took an arm piece 0.6 mm into the first pole before the rounds.
+//! path's corners, took an arm piece 0.6 mm into the first pole before the rounds. (The
+//! default `optimal` motion of that route keeps the arm clear by itself.)
 
 use super::*;
 use crate::scenario::{self, Units};
@@ -14,7 +15,7 @@ max_velocity = [120, 120, 120, 150, 150, 150]\nmax_acceleration = [50, 50, 50, 7
 link_radius = 0.03\n[task]\nstart = [-0.6191, 0.1290, 0.0500]\ngoal = [0.3134, 0.4518, 0.0500]\n\
 [[obstacles]]\nshape = \"cylinder\"\ncenter = [-0.2850, 0.2143, 0.3443]\nradius = 0.0384\nheight = 0.6886\n\
 [[obstacles]]\nshape = \"cylinder\"\ncenter = [0.0729, 0.4013, 0.2453]\nradius = 0.0201\nheight = 0.4906\n\
-[[obstacles]]\nshape = \"ground\"\n[output]\nsample_rate = 200\n";
+[[obstacles]]\nshape = \"ground\"\n[timing]\nmotion = \"smooth\"\n[output]\nsample_rate = 200\n";
 
 /// The tool-free joint-space route of [`SCENE`] with `corner_rounds` rounds, and its
 /// configurations (the knots of the motion) timed as `execute_joints` first times them.
@@ -73,15 +74,15 @@ fn a_smooth_motion_that_cuts_a_corner_is_split_until_clear_or_timed_rest_to_rest
     let fallback = rest.timing.fallback.clone().expect("a fallback");
     assert_eq!(fallback.motion, Motion::RestToRest);
     assert!(
-        fallback.reason.contains("not a linear function")
+        fallback.reason.starts_with("`smooth` left")
             && fallback.reason.contains("certified edges")
             && fallback.reason.contains("obstacles[0]")
             && fallback.reason.contains("0 round(s)"),
         "{}",
         fallback.reason
     );
-    // The premise: the same configurations timed as the scenario asks (`smooth`, in place of
-    // `optimal`) collide with the first pole.
+    // The premise: the same configurations timed as the scenario asks (`smooth`) collide
+    // with the first pole.
     assert!(!unsplit.verification.collision_free());
     assert!(
         unsplit
@@ -98,8 +99,11 @@ fn a_smooth_motion_that_cuts_a_corner_is_split_until_clear_or_timed_rest_to_rest
     // With the rounds: split until the smooth motion clears, faster than rest-to-rest.
     let (split, _) = joint_route(MAX_CORNER_ROUNDS);
     assert!(split.verified(), "{:?}", split.verification);
-    let ran = split.timing.fallback.as_ref().map(|f| f.motion);
-    assert_eq!(ran, Some(Motion::Smooth));
+    assert!(
+        split.timing.fallback.is_none(),
+        "{:?}",
+        split.timing.fallback
+    );
     // Every configuration of the rest-to-rest path is a knot of the split one, in order
     // (the rounds only insert midpoints).
     let mut knots = split.joints.iter();

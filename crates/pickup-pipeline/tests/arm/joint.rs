@@ -248,12 +248,13 @@ fn a_six_joint_arm_whose_every_solution_at_the_goal_collides_is_invalid() {
 }
 
 /// Scene 46 of the chain study: the same arm between two poles. Its tool path's arm meets the
-/// first pole, so the joint-space route plans it; that path's `smooth` motion (the default
-/// `optimal` cannot hold a custom chain's tool) rounded a corner 0.6 mm into the pole, so
-/// the plan failed verification, until the pieces where the motion meets something were
-/// split on the path's certified edges and timed again (`run::MAX_CORNER_ROUNDS`).
+/// first pole, so the joint-space route plans it, the tool free to tilt between the ends.
+/// That path's `smooth` motion rounded a corner 0.6 mm into the pole, so the plan failed
+/// verification, until the pieces where the motion meets something were split on the
+/// path's certified edges and timed again (`run::MAX_CORNER_ROUNDS`). The default motion,
+/// `optimal`, applies on that route (no tool orientation to hold) and is faster.
 #[test]
-fn a_six_joint_arms_joint_space_motion_is_split_where_it_would_cut_into_a_pole() {
+fn a_six_joint_arms_joint_space_motion_clears_the_pole_it_would_cut_into() {
     let text = format!(
         "{}[task]\nstart = [-0.6191, 0.1290, 0.0500]\ngoal = [0.3134, 0.4518, 0.0500]\n\
          [[obstacles]]\nshape = \"cylinder\"\ncenter = [-0.2850, 0.2143, 0.3443]\nradius = 0.0384\nheight = 0.6886\n\
@@ -261,19 +262,22 @@ fn a_six_joint_arms_joint_space_motion_is_split_where_it_would_cut_into_a_pole()
          [[obstacles]]\nshape = \"ground\"\n[output]\nsample_rate = 200\n",
         test_support::UR5_SHAPED_ROBOT
     );
-    let s = scenario::parse(&text, "chain-46.toml", "chain-46").expect("valid");
-    let o = run::plan(&s).expect("plan");
-    assert!(o.verified(), "{:?}", o.verification.violations(s.units));
-    assert_eq!(o.planner_used, PlannerUsed::JointSpace);
-    assert!(recheck_arm(&o) > 100);
-    assert_ends_at_the_task(&o, &s);
-    // It ran `smooth` in place of `optimal` (a custom chain's tool held), and the report
-    // says so: the motion that ran, the one asked for and why.
-    let json = serde_json::to_value(report::json(&o)).expect("json");
-    assert_eq!(json["motion"], "smooth");
-    assert_eq!(json["motion_fallback"]["asked"], "optimal");
-    let reason = json["motion_fallback"]["reason"].as_str().expect("reason");
-    assert!(reason.contains("not a linear function"), "{reason}");
+    let mut s = scenario::parse(&text, "chain-46.toml", "chain-46").expect("valid");
+    let optimal = run::plan(&s).expect("plan");
+    s.timing.motion = scenario::Motion::Smooth;
+    let smooth = run::plan(&s).expect("plan");
+    for o in [&optimal, &smooth] {
+        assert!(o.verified(), "{:?}", o.verification.violations(s.units));
+        assert_eq!(o.planner_used, PlannerUsed::JointSpace);
+        assert!(o.timing.fallback.is_none(), "{:?}", o.timing.fallback);
+        assert!(recheck_arm(o) > 100);
+        assert_ends_at_the_task(o, &s);
+    }
+    let (a, b) = (optimal.timing.total(), smooth.timing.total());
+    assert!(a < b, "optimal {a} s against smooth {b} s");
+    let json = serde_json::to_value(report::json(&optimal)).expect("json");
+    assert_eq!(json["motion"], "optimal");
+    assert!(json.get("motion_fallback").is_none());
 }
 
 /// A box at the upper arm's height that no tool-space motion on the elbow-up branch clears

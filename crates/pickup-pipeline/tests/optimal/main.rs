@@ -163,6 +163,16 @@ fn a_custom_chain_with_the_tool_held_falls_back_to_smooth_and_says_why() {
     assert!(o.verified());
     // Smooth passes through the planner's path points: as many knots as path points.
     assert_eq!(o.joints.len(), o.path.len());
+    // report.json names the motion that ran, the one asked for and why; the console too.
+    let json = serde_json::to_value(report::json(&o)).expect("json");
+    assert_eq!(json["motion"], "smooth");
+    assert_eq!(json["motion_fallback"]["asked"], "optimal");
+    assert_eq!(json["motion_fallback"]["reason"], reason.as_str());
+    let line = summary::motion_line(&o);
+    assert!(
+        line.starts_with("motion smooth (in place of optimal): total"),
+        "{line}"
+    );
 }
 
 /// The arm study's seed 36 (`benches/examples/arm_scenes`, elbow-up): the whole-arm path's
