@@ -89,6 +89,34 @@ impl Robot {
         })
     }
 
+    /// Every joint's velocity, acceleration and jerk limits, without position ranges.
+    #[must_use]
+    pub fn rate_limits(&self) -> Vec<quintic::Limits> {
+        (0..self.max_velocity.len())
+            .map(|j| quintic::Limits {
+                velocity: self.max_velocity[j],
+                acceleration: self.max_acceleration[j],
+                jerk: self.max_jerk[j],
+                position: None,
+            })
+            .collect()
+    }
+
+    /// [`Robot::rate_limits`] with the chain's position range of every joint (the spline
+    /// optimisers keep every piece within it, as the verification checks;
+    /// `quintic::RANGE_TOLERANCE` is `dh_kin::LIMIT_TOLERANCE`).
+    #[must_use]
+    pub fn motion_limits(&self) -> Vec<quintic::Limits> {
+        self.rate_limits()
+            .into_iter()
+            .zip(self.chain().joints())
+            .map(|(l, joint)| quintic::Limits {
+                position: Some((joint.min, joint.max)),
+                ..l
+            })
+            .collect()
+    }
+
     /// The D-H chain.
     #[must_use]
     pub fn chain(&self) -> &Chain {
@@ -392,6 +420,30 @@ mod tests {
         let s = scenario::parse(text, "robot.toml", "robot").expect("valid");
         let robot = Robot::from_spec(s.robot.as_ref().expect("robot")).expect("chain");
         (robot, s.task.tool)
+    }
+
+    #[test]
+    fn motion_limits_carry_the_chains_ranges_and_rate_limits_none() {
+        let text = six_joints().replace(
+            "{ alpha = 90, a = 0, d = 0.089 }",
+            "{ alpha = 90, a = 0, d = 0.089, min = -170, max = 90 }",
+        );
+        let (robot, _) = robot_of(&text);
+        let ranged = robot.motion_limits();
+        assert_eq!(
+            ranged[0].position,
+            Some((-170f64.to_radians(), 90f64.to_radians()))
+        );
+        let pi = std::f64::consts::PI;
+        assert_eq!(ranged[1].position, Some((-pi, pi)));
+        for (r, l) in ranged.iter().zip(robot.rate_limits()) {
+            assert_eq!(l.position, None);
+            assert_eq!(
+                (r.velocity, r.acceleration, r.jerk),
+                (l.velocity, l.acceleration, l.jerk)
+            );
+        }
+        assert!((ranged[0].velocity - 120f64.to_radians()).abs() < 1e-15);
     }
 
     #[test]

@@ -618,7 +618,6 @@ struct Attempt {
 fn execute(
     scenario: &Scenario,
     robot: &Robot,
-    spec: &crate::scenario::RobotSpec,
     model: &ArmModel<'_>,
     planner_run: PlannerRun,
     start: &IkStart,
@@ -636,7 +635,7 @@ fn execute(
         Ok((next, joints))
     };
     let timed = time_path_within(
-        scenario, robot, spec, model, path, joints, tolerance, strict, &refine,
+        scenario, robot, model, path, joints, tolerance, strict, &refine,
     )?;
     finish_attempt(scenario, robot, model, planner_run, timed)
 }
@@ -671,7 +670,6 @@ type Timed = (Vec<DVec3>, Vec<Vec<f64>>, PathTiming, Trajectory);
 fn time_path_within(
     scenario: &Scenario,
     robot: &Robot,
-    spec: &crate::scenario::RobotSpec,
     model: &ArmModel<'_>,
     path: Vec<DVec3>,
     joints: Vec<Vec<f64>>,
@@ -682,7 +680,7 @@ fn time_path_within(
     let mut timing_spec = scenario.timing.clone();
     let mut fallback = None;
     if timing_spec.motion == Motion::Optimal {
-        match optimal_attempt(scenario, robot, spec, model, &joints) {
+        match optimal_attempt(scenario, robot, model, &joints) {
             Ok((timing, trajectory, knots)) => {
                 return Ok((tool_points(robot, &knots)?, knots, timing, trajectory));
             }
@@ -698,7 +696,6 @@ fn time_path_within(
     let (path, joints, mut timing, trajectory) = time_path_refined(
         scenario,
         robot,
-        spec,
         &timing_spec,
         (path, joints),
         tolerance,
@@ -714,7 +711,6 @@ fn time_path_within(
 fn time_path_refined(
     scenario: &Scenario,
     robot: &Robot,
-    spec: &crate::scenario::RobotSpec,
     timing_spec: &crate::scenario::TimingSpec,
     (mut path, mut joints): (Vec<DVec3>, Vec<Vec<f64>>),
     tolerance: f64,
@@ -724,7 +720,11 @@ fn time_path_refined(
     let rate = scenario.output.sample_rate;
     let mut rounds = 0;
     loop {
-        let timing = time_path(timing_spec, &joints, &spec.limits)?;
+        // Without the position ranges: where a `smooth` motion through a start's IK swings
+        // past a range, verification rejects it and the next start is tried, which on the
+        // chain study gives faster motions than keeping the first start's motion inside
+        // (`quintic::smooth` enforces a range by rejecting steps, no rows of its own).
+        let timing = time_path(timing_spec, &joints, &robot.rate_limits())?;
         let trajectory = Trajectory::new(
             &joints,
             &timing.durations(),
@@ -758,7 +758,6 @@ fn time_path_refined(
 fn optimal_attempt(
     scenario: &Scenario,
     robot: &Robot,
-    spec: &crate::scenario::RobotSpec,
     model: &ArmModel<'_>,
     joints: &[Vec<f64>],
 ) -> Result<(PathTiming, Trajectory, Vec<Vec<f64>>), String> {
@@ -785,7 +784,7 @@ fn optimal_attempt(
     let (timing, spline) = crate::timing::optimal_path(
         &scenario.timing,
         joints,
-        &spec.limits,
+        &robot.motion_limits(),
         &constraint,
         &couplings,
         &mut certify,
@@ -852,7 +851,6 @@ impl Attempt {
 fn execute_joints(
     scenario: &Scenario,
     robot: &Robot,
-    spec: &crate::scenario::RobotSpec,
     model: &ArmModel<'_>,
     planner_run: PlannerRun,
     waypoints: Vec<Vec<f64>>,
@@ -869,7 +867,7 @@ fn execute_joints(
     let mut rounds = 0;
     loop {
         let timed = time_path_within(
-            scenario, robot, spec, model, current.0, current.1, tolerance, true, &refine,
+            scenario, robot, model, current.0, current.1, tolerance, true, &refine,
         )?;
         let attempt = finish_attempt(scenario, robot, model, planner_run.clone(), timed)?;
         let ran = attempt
@@ -888,7 +886,6 @@ fn execute_joints(
             return rest_to_rest_on_edges(
                 scenario,
                 robot,
-                spec,
                 model,
                 planner_run,
                 on_edges,
@@ -955,7 +952,6 @@ fn colliding_pieces(
 fn rest_to_rest_on_edges(
     scenario: &Scenario,
     robot: &Robot,
-    spec: &crate::scenario::RobotSpec,
     model: &ArmModel<'_>,
     planner_run: PlannerRun,
     (path, joints): (Vec<DVec3>, Vec<Vec<f64>>),
@@ -990,7 +986,6 @@ fn rest_to_rest_on_edges(
     let (path, joints, mut timing, trajectory) = time_path_refined(
         scenario,
         robot,
-        spec,
         &timing_spec,
         (path, joints),
         f64::INFINITY,
@@ -1317,7 +1312,6 @@ fn plan_joint_route(
     execute_joints(
         scenario,
         robot,
-        spec,
         model,
         run,
         plan.path,
@@ -1779,16 +1773,7 @@ fn plan_with(
         for start in &starts {
             // No waypoint insertion: across, the motion is free to leave the Cartesian line.
             let free = f64::INFINITY;
-            let attempt = execute(
-                scenario,
-                &robot,
-                spec,
-                &model,
-                run.clone(),
-                start,
-                free,
-                false,
-            );
+            let attempt = execute(scenario, &robot, &model, run.clone(), start, free, false);
             if let Ok(a) = attempt
                 && a.verified()
             {
@@ -1822,7 +1807,6 @@ fn plan_with(
         let attempt = execute(
             scenario,
             &robot,
-            spec,
             &model,
             planner_run.clone(),
             start,
@@ -1864,7 +1848,6 @@ fn plan_with(
                     let attempt = execute(
                         scenario,
                         &robot,
-                        spec,
                         &model,
                         run.clone(),
                         &IkStart::Branch(Some(*branch)),

@@ -61,6 +61,29 @@ pub enum QuinticError {
         /// The offending value.
         value: f64,
     },
+    /// A position range is not finite or reversed.
+    #[error("position range {field} = [{min}, {max}] must be finite with min <= max")]
+    InvalidRange {
+        /// Which range, e.g. `limits[2].position`.
+        field: String,
+        /// Its lower end (rad).
+        min: f64,
+        /// Its upper end (rad).
+        max: f64,
+    },
+    /// A waypoint lies outside its joint's position range, so no motion through it can
+    /// stay within the range.
+    #[error("{field} = {value} is outside the joint's position range [{min}, {max}]")]
+    OutsideRange {
+        /// Which waypoint value, e.g. `waypoints[4][0]`.
+        field: String,
+        /// The value (rad).
+        value: f64,
+        /// The range's lower end (rad).
+        min: f64,
+        /// The range's upper end (rad).
+        max: f64,
+    },
     /// A search or sampling option is out of its valid range.
     #[error("option {field} = {value} is invalid: {requirement}")]
     InvalidOption {

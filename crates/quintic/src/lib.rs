@@ -10,7 +10,7 @@ mod timing;
 mod trajectory;
 
 pub use error::{Quantity, QuinticError};
-pub use limits::Limits;
+pub use limits::{Limits, RANGE_TOLERANCE};
 pub use polynomial::{
     Extremum, MAX_DURATION, MIN_DURATION, Peaks, PositionExtrema, Quintic, State,
 };

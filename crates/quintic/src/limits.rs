@@ -2,8 +2,14 @@
 
 use crate::error::QuinticError;
 
+/// How far beyond its position range a joint may be (rad) and still be within it: the
+/// rounding allowance of inverse kinematics and of a verification that checks the same
+/// range (the value of `dh_kin::LIMIT_TOLERANCE`, which this crate does not depend on).
+pub const RANGE_TOLERANCE: f64 = 1e-9;
+
 /// Velocity, acceleration and optional jerk limits of one joint (magnitudes, symmetric about
-/// zero). Units: rad/s, rad/s², rad/s³ (m/s, … for a prismatic joint).
+/// zero), and its optional position range. Units: rad, rad/s, rad/s², rad/s³ (m, m/s, … for
+/// a prismatic joint).
 ///
 /// The fields are public for convenience; every function that uses them validates them
 /// (finite and strictly positive) and reports [`QuinticError::InvalidLimit`] otherwise.
@@ -15,6 +21,12 @@ pub struct Limits {
     pub acceleration: f64,
     /// Largest allowed |jerk| (rad/s³), or `None` for no jerk limit (the paper has none).
     pub jerk: Option<f64>,
+    /// The joint's position range `(min, max)` (rad), or `None` for none. The spline
+    /// optimisers ([`crate::smooth`], [`crate::optimal`]) keep every piece within it by its
+    /// exact position extrema (a spline through waypoints can swing past a waypoint at the
+    /// range's edge); the rest-to-rest timings need not (their pieces are monotone between
+    /// the waypoints).
+    pub position: Option<(f64, f64)>,
 }
 
 impl Limits {
@@ -27,6 +39,7 @@ impl Limits {
             velocity,
             acceleration,
             jerk: None,
+            position: None,
         };
         l.validate()?;
         Ok(l)
@@ -45,10 +58,33 @@ impl Limits {
         Ok(l)
     }
 
-    /// Checks every limit is finite and strictly positive.
+    /// The same limits with the position range `[min, max]` (rad).
     ///
     /// # Errors
-    /// [`QuinticError::InvalidLimit`] naming the first bad limit.
+    /// [`QuinticError::InvalidRange`] when `min` or `max` is not finite or `min > max`.
+    pub fn with_position(self, min: f64, max: f64) -> Result<Limits, QuinticError> {
+        let l = Limits {
+            position: Some((min, max)),
+            ..self
+        };
+        l.validate()?;
+        Ok(l)
+    }
+
+    /// Whether `q` (rad) lies in the position range, [`RANGE_TOLERANCE`] allowed (always,
+    /// without a range).
+    #[must_use]
+    pub fn contains(&self, q: f64) -> bool {
+        self.position
+            .is_none_or(|(lo, hi)| q >= lo - RANGE_TOLERANCE && q <= hi + RANGE_TOLERANCE)
+    }
+
+    /// Checks every limit is finite and strictly positive, and the position range finite
+    /// and not reversed.
+    ///
+    /// # Errors
+    /// [`QuinticError::InvalidLimit`] naming the first bad limit,
+    /// [`QuinticError::InvalidRange`] for a bad position range.
     pub fn validate(&self) -> Result<(), QuinticError> {
         self.validate_named(&|| "limits".to_string())
     }
@@ -69,6 +105,15 @@ impl Limits {
         check("acceleration", self.acceleration)?;
         if let Some(j) = self.jerk {
             check("jerk", j)?;
+        }
+        if let Some((lo, hi)) = self.position
+            && !(lo.is_finite() && hi.is_finite() && lo <= hi)
+        {
+            return Err(QuinticError::InvalidRange {
+                field: format!("{}.position", prefix()),
+                min: lo,
+                max: hi,
+            });
         }
         Ok(())
     }

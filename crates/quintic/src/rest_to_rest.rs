@@ -317,6 +317,7 @@ mod tests {
             velocity: 1.0,
             acceleration: 0.0,
             jerk: None,
+            position: None,
         };
         assert!(matches!(
             min_duration(1.0, &bad),
@@ -326,6 +327,7 @@ mod tests {
             velocity: 1.0,
             acceleration: 1.0,
             jerk: Some(f64::INFINITY),
+            position: None,
         };
         assert!(matches!(
             min_duration(1.0, &bad),
@@ -457,6 +459,7 @@ mod tests {
             velocity: 1.0,
             acceleration: -1.0,
             jerk: None,
+            position: None,
         };
         assert!(matches!(
             bang_bang_time(1.0, &bad),

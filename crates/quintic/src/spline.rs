@@ -434,6 +434,19 @@ impl Spline {
     pub fn counts(&self) -> &SolveCounts {
         &self.counts
     }
+
+    /// Whether every joint stays within its position range over the whole spline
+    /// ([`Limits::contains`] of every piece's exact position extrema; a joint without a
+    /// range always does).
+    #[must_use]
+    pub fn within_range(&self, limits: &[Limits]) -> bool {
+        self.trajectory.segments().iter().all(|seg| {
+            seg.joints().iter().zip(limits).all(|(q, l)| {
+                let e = q.position_extrema();
+                l.contains(e.min.value) && l.contains(e.max.value)
+            })
+        })
+    }
 }
 
 /// The optimisation variables at the distinct knots, with the fixed knot positions.
@@ -521,6 +534,23 @@ impl Iterate {
         Ok(lambda)
     }
 
+    /// Whether every piece of every joint with a position range stays within it
+    /// ([`Limits::contains`] of its exact position extrema). Invariant under time scaling:
+    /// scaling changes when the joints move, not where.
+    fn within_range(&self, limits: &[Limits]) -> Result<bool, QuinticError> {
+        for i in 0..self.h.len() {
+            for (j, l) in limits.iter().enumerate() {
+                if l.position.is_some() {
+                    let e = self.quintic(i, j)?.position_extrema();
+                    if !(l.contains(e.min.value) && l.contains(e.max.value)) {
+                        return Ok(false);
+                    }
+                }
+            }
+        }
+        Ok(true)
+    }
+
     /// The largest limit ratio over pieces, joints and quantities (exact extrema).
     fn limit_ratio(&self, limits: &[Limits]) -> Result<f64, QuinticError> {
         let mut ratio = 0.0_f64;
@@ -550,6 +580,10 @@ impl Iterate {
     /// feasible side) and certifies it with the exact extrema. `None` when no certified
     /// scaling is found (non-finite or out-of-range durations).
     fn certified(&self, limits: &[Limits]) -> Option<Iterate> {
+        // No time scale brings a joint back into its position range.
+        if !self.within_range(limits).ok()? {
+            return None;
+        }
         let mut lambda = self.required_scale(limits).ok()?;
         if !(lambda.is_finite() && lambda > 0.0) {
             return None;
@@ -594,6 +628,18 @@ fn distinct_knots(
     }
     for (j, l) in limits.iter().enumerate() {
         l.validate_named(&|| format!("limits[{j}]"))?;
+    }
+    for (k, w) in waypoints.iter().enumerate() {
+        for (j, (&q, l)) in w.iter().zip(limits).enumerate() {
+            if let Some((min, max)) = l.position.filter(|_| !l.contains(q)) {
+                return Err(QuinticError::OutsideRange {
+                    field: format!("waypoints[{k}][{j}]"),
+                    value: q,
+                    min,
+                    max,
+                });
+            }
+        }
     }
     let mut distinct: Vec<Vec<f64>> = vec![waypoints[0].clone()];
     let mut map = vec![0];
@@ -741,14 +787,56 @@ fn next_trust_radius(rho: f64, ratio: f64) -> f64 {
 /// piece of every joint meets its limits by its exact extrema, and it is never slower than
 /// the rest-to-rest or via-heuristic seed.
 ///
+/// Where a joint has a position range ([`Limits::position`]), every piece stays within it
+/// (exact extrema). The optimum without the ranges is computed first and returned where it
+/// stays within them; otherwise the optimisation runs again keeping every seed and every
+/// accepted step within them (no time scale brings a joint back into its range, so a step
+/// that leaves it is rejected), within what is left of
+/// [`SplineOptions::max_wall_time`]. Keeping the iterates inside from the start would
+/// cost the common case: their path to an optimum inside the ranges may pass outside.
+///
 /// # Errors
 /// [`QuinticError::TooFew`], [`QuinticError::LengthMismatch`], [`QuinticError::NonFinite`],
-/// [`QuinticError::InvalidLimit`], [`QuinticError::InvalidOption`] for bad input;
-/// [`QuinticError::NoMotion`] when every waypoint is the same;
-/// [`QuinticError::InvalidDuration`] when a rest-to-rest duration exceeds
+/// [`QuinticError::InvalidLimit`], [`QuinticError::InvalidRange`],
+/// [`QuinticError::InvalidOption`] for bad input; [`QuinticError::OutsideRange`] for a
+/// waypoint outside its joint's range; [`QuinticError::NoMotion`] when every waypoint is
+/// the same; [`QuinticError::InvalidDuration`] when a rest-to-rest duration exceeds
 /// [`MAX_DURATION`]; [`QuinticError::NotCertified`] if not even the seed can be certified
 /// (rounding at extreme inputs).
 pub fn smooth(
+    waypoints: &[Vec<f64>],
+    limits: &[Limits],
+    options: &SplineOptions,
+) -> Result<Spline, QuinticError> {
+    if limits.iter().all(|l| l.position.is_none()) {
+        return smooth_within(waypoints, limits, options);
+    }
+    options.validate()?;
+    let started = Instant::now();
+    // The input's own errors first (a waypoint outside its range among them).
+    distinct_knots(waypoints, limits)?;
+    let unranged: Vec<Limits> = limits
+        .iter()
+        .map(|l| Limits {
+            position: None,
+            ..*l
+        })
+        .collect();
+    let free = smooth_within(waypoints, &unranged, options)?;
+    if free.within_range(limits) {
+        return Ok(free);
+    }
+    let remaining = SplineOptions {
+        max_wall_time: options
+            .max_wall_time
+            .map(|budget| budget.saturating_sub(started.elapsed())),
+        ..*options
+    };
+    smooth_within(waypoints, limits, &remaining)
+}
+
+/// [`smooth`] with every iterate kept within the position ranges.
+fn smooth_within(
     waypoints: &[Vec<f64>],
     limits: &[Limits],
     options: &SplineOptions,

@@ -83,6 +83,7 @@ fn limits() -> impl Strategy<Value = Limits> {
         velocity: v,
         acceleration: a,
         jerk: j,
+        position: None,
     })
 }
 
@@ -543,6 +544,7 @@ fn bad_input_is_a_typed_error() {
         velocity: f64::NAN,
         acceleration: 1.0,
         jerk: None,
+        position: None,
     };
     let e = rest_to_rest::min_common_duration(&[0.0], &[1.0], &[l]).unwrap_err();
     assert!(e.to_string().contains("limits[0].velocity"), "{e}");
@@ -708,11 +710,13 @@ fn regression_narrow_feasible_window_between_grid_points() {
         velocity: 2.644805325945307,
         acceleration: 1.3948680357690244,
         jerk: None,
+        position: None,
     };
     let l1 = Limits {
         velocity: 1.3433195637241964,
         acceleration: 9.609111905883841,
         jerk: None,
+        position: None,
     };
     let f = 0.5697987433773429;
     let fit = |s: State, l: &Limits| {
@@ -1306,6 +1310,7 @@ fn rest_to_rest_limit_ratio_edge_cases() {
         velocity: 1.0,
         acceleration: f64::NAN,
         jerk: None,
+        position: None,
     };
     assert!(matches!(
         rest_to_rest::limit_ratio(0.5, 1.0, &bad),

@@ -475,3 +475,109 @@ proptest! {
         }
     }
 }
+
+/// Each joint's tightest position range: from its lowest to its highest waypoint.
+fn tight_ranges(points: &[Vec<f64>], limits: &[Limits]) -> Vec<Limits> {
+    limits
+        .iter()
+        .enumerate()
+        .map(|(j, l)| {
+            let lo = points.iter().map(|p| p[j]).fold(f64::INFINITY, f64::min);
+            let hi = points
+                .iter()
+                .map(|p| p[j])
+                .fold(f64::NEG_INFINITY, f64::max);
+            l.with_position(lo, hi).unwrap()
+        })
+        .collect()
+}
+
+/// The largest distance (rad) by which any joint leaves its position range over the
+/// trajectory, from dense samples of the real-time polynomials (no root finding).
+fn range_excess(spline: &Spline, limits: &[Limits]) -> f64 {
+    let mut worst = 0.0_f64;
+    for seg in spline.trajectory().segments() {
+        for (q, l) in seg.joints().iter().zip(limits) {
+            let (lo, hi) = l.position.unwrap();
+            let c = q.coefficients();
+            for k in 0..=SAMPLES_PER_PIECE {
+                let t = q.duration() * k as f64 / SAMPLES_PER_PIECE as f64;
+                let x = derivative_at(&c, 0, t);
+                worst = worst.max(lo - x).max(x - hi);
+            }
+        }
+    }
+    worst
+}
+
+/// A joint that turns back at the edge of its range, 0 → 0.9 → 1.0 → 0.2 rad with the range
+/// [0, 1] rad: unconstrained, the minimum-time spline passes the turning point moving and
+/// swings past it; with the range it stays within, certified, slower but still faster
+/// than rest-to-rest.
+#[test]
+fn a_joint_turning_back_at_its_range_edge_stays_within_the_range() {
+    let points: Vec<Vec<f64>> = [0.0, 0.9, 1.0, 0.2].iter().map(|&q| vec![q]).collect();
+    let free = table1(false)[..1].to_vec();
+    let ranged = tight_ranges(&points, &free);
+    let options = SplineOptions::default();
+    let unconstrained = smooth(&points, &free, &options).unwrap();
+    assert!(
+        range_excess(&unconstrained, &ranged) > 1e-4,
+        "the premise: the unconstrained spline leaves [0, 1] ({})",
+        range_excess(&unconstrained, &ranged)
+    );
+    let s = smooth(&points, &ranged, &options).unwrap();
+    check(&s, &points, &ranged);
+    assert!(range_excess(&s, &ranged) <= quintic::RANGE_TOLERANCE);
+    eprintln!(
+        "turning back: unconstrained {:.4} s, within the range {:.4} s, rest-to-rest {:.4} s",
+        unconstrained.total_duration(),
+        s.total_duration(),
+        rest_to_rest_total(&points, &ranged)
+    );
+    assert!(s.total_duration() >= unconstrained.total_duration());
+    assert!(s.total_duration() < rest_to_rest_total(&points, &ranged));
+}
+
+#[test]
+fn a_waypoint_outside_its_range_is_an_error_naming_it() {
+    let points: Vec<Vec<f64>> = [0.0, 1.2, 0.5].iter().map(|&q| vec![q]).collect();
+    let limits = vec![table1(false)[0].with_position(-1.0, 1.0).unwrap()];
+    let e = smooth(&points, &limits, &SplineOptions::default()).unwrap_err();
+    assert!(
+        matches!(e, QuinticError::OutsideRange { ref field, .. } if field == "waypoints[1][0]"),
+        "{e}"
+    );
+    let e = table1(false)[0].with_position(1.0, -1.0).unwrap_err();
+    assert!(matches!(e, QuinticError::InvalidRange { .. }), "{e}");
+    let e = table1(false)[0].with_position(f64::NAN, 1.0).unwrap_err();
+    assert!(e.to_string().contains("position"), "{e}");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// Every joint's range as tight as its waypoints allow (each range's ends are
+    /// waypoints): the spline stays within, certified, never slower than rest-to-rest.
+    #[test]
+    fn random_paths_stay_within_their_tightest_ranges(
+        points in path(),
+        jerk in proptest::bool::ANY,
+    ) {
+        let limits = tight_ranges(&points, &table1(jerk)[..points[0].len()]);
+        let options = SplineOptions { max_iterations: 40, ..SplineOptions::default() };
+        match smooth(&points, &limits, &options) {
+            Ok(s) => {
+                check(&s, &points, &limits);
+                prop_assert!(range_excess(&s, &limits) <= quintic::RANGE_TOLERANCE);
+                prop_assert!(
+                    s.total_duration() <= rest_to_rest_total(&points, &limits) * (1.0 + TOTAL_TOL)
+                );
+            }
+            Err(QuinticError::NoMotion { .. }) => {
+                prop_assert!(points.windows(2).all(|w| w[0] == w[1]));
+            }
+            Err(e) => prop_assert!(false, "unexpected error {e}"),
+        }
+    }
+}

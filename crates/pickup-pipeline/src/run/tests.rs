@@ -53,7 +53,6 @@ fn joint_route(corner_rounds: usize) -> (Attempt, Attempt) {
     let timed = time_path_within(
         &s,
         &robot,
-        spec,
         &model,
         path,
         attempt.joints.clone(),

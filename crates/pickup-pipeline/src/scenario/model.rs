@@ -165,6 +165,7 @@ impl RobotSpec {
                 velocity: v.to_radians(),
                 acceleration: a.to_radians(),
                 jerk: None,
+                position: None,
             })
             .collect()
     }
