@@ -44,6 +44,19 @@ pub enum IkStart {
     /// [`Robot::ik_solutions`]: a custom chain's numeric IK there is seeded with it; the
     /// paper's arm takes the solution nearest it.
     Configuration(Vec<f64>),
+    /// Both ends given (a custom chain's leg of a pick tour, which must arrive in the
+    /// place's configuration): the points before the last occurrence of `junction` are
+    /// solved forward from `start` (as [`IkStart::Configuration`]), the rest backward from
+    /// the last point, seeded with `goal`. The two parts meet in one joint-space step into
+    /// the junction, which need not be short (the shapes can differ).
+    Anchored {
+        /// A configuration at (or near) the first point.
+        start: Vec<f64>,
+        /// A configuration at (or near) the last point.
+        goal: Vec<f64>,
+        /// The first point of the backward part (m).
+        junction: DVec3,
+    },
 }
 
 /// Why the path could not be converted to joint angles.
@@ -179,6 +192,24 @@ impl Robot {
         let (mut branch, seed) = match start {
             IkStart::Branch(b) => (*b, None),
             IkStart::Configuration(q) => (None, Some(q.as_slice())),
+            IkStart::Anchored {
+                start,
+                goal,
+                junction,
+            } => {
+                let k = path.iter().rposition(|p| p == junction).unwrap_or(0);
+                let mut head =
+                    self.path_ik_on(&path[..k], tool, &IkStart::Configuration(start.clone()))?;
+                let back: Vec<DVec3> = path[k..].iter().rev().copied().collect();
+                let tail = self
+                    .path_ik_on(&back, tool, &IkStart::Configuration(goal.clone()))
+                    .map_err(|e| PathIkError {
+                        index: path.len() - 1 - e.index,
+                        ..e
+                    })?;
+                head.extend(tail.into_iter().rev());
+                return Ok(head);
+            }
         };
         for (index, &point) in path.iter().enumerate() {
             let err = |source| PathIkError {

@@ -1740,7 +1740,25 @@ fn plan_with(
         }
         (starts, goals)
     });
-    let starts = ik_starts(&branches, chain_ends.as_ref());
+    let mut starts = ik_starts(&branches, chain_ends.as_ref());
+    // A custom chain's tour leg must also arrive in the goal place's configuration (the
+    // first clear one, as the start's): the descent and the raised goal are solved back from
+    // it, so the vertical part is the place's own and the legs meet.
+    if tour_leg
+        && !verticals.none()
+        && let Some(goal) = chain_ends.as_ref().and_then(|e| e.1.first())
+    {
+        let raised_goal = verticals.raise(scenario).task.goal;
+        for start in &mut starts {
+            if let IkStart::Configuration(q) = start {
+                *start = IkStart::Anchored {
+                    start: q.clone(),
+                    goal: goal.clone(),
+                    junction: raised_goal,
+                };
+            }
+        }
+    }
     let tolerance = scenario.planner.path_tolerance_or_default();
     // A verified tool-space route, or the held joint-space route's motion where that is
     // faster ([`faster_held_route`]).

@@ -359,14 +359,16 @@ fn place(
     Ok(Place { at, q, q_up })
 }
 
-/// Plans the leg between two places with the tour's scenario; a motion that does not
-/// verify is a failure (with its violations).
-/// Plans one leg, and whether the wall-clock safety net stopped any of its planner runs
-/// (whatever the leg's result: a leg the clock failed changes the ordering too).
-fn plan_one(base: &Scenario, a: DVec3, b: DVec3, height: f64) -> (Planned, bool) {
+/// Plans the leg between two places with the tour's scenario, and whether the wall-clock
+/// safety net stopped any of its planner runs (whatever the leg's result: a leg the clock
+/// failed changes the ordering too). A motion that does not verify is a failure (with its
+/// violations), and so is one that does not start and end in the places' configurations
+/// (a custom chain's path IK, continued along the leg, can arrive in another of the arm's
+/// shapes): consecutive legs must meet ([`join::JOIN_TOLERANCE`]).
+fn plan_one(base: &Scenario, a: &Place, b: &Place, height: f64) -> (Planned, bool) {
     let mut s = base.clone();
-    s.task.start = a;
-    s.task.goal = b;
+    s.task.start = a.at;
+    s.task.goal = b.at;
     // Certified between samples either way; the joined trajectory is verified at the
     // file's rate.
     s.output.sample_rate = s.output.sample_rate.min(LEG_SAMPLE_RATE_HZ);
@@ -381,7 +383,10 @@ fn plan_one(base: &Scenario, a: DVec3, b: DVec3, height: f64) -> (Planned, bool)
         Err(_) => false,
     };
     let planned = match result {
-        Ok(o) if o.verified() => Ok(Arc::new(o)),
+        Ok(o) if o.verified() => match off_place(&o, a, b) {
+            None => Ok(Arc::new(o)),
+            Some(why) => Err(why),
+        },
         Ok(o) => Err(format!(
             "its motion fails verification: {}",
             o.verification.violations(s.units).join("; ")
@@ -389,6 +394,37 @@ fn plan_one(base: &Scenario, a: DVec3, b: DVec3, height: f64) -> (Planned, bool)
         Err(e) => Err(e.to_string()),
     };
     (planned, clocked)
+}
+
+/// Why a leg's motion does not start in `a`'s configuration or end in `b`'s (the largest
+/// joint difference beyond [`join::JOIN_TOLERANCE`]), or `None` when it does.
+fn off_place(o: &Outcome, a: &Place, b: &Place) -> Option<String> {
+    let f = crate::display::Format::new(o.scenario.units);
+    let ends = [
+        ("starts", o.joints.first(), &a.q),
+        ("ends", o.joints.last(), &b.q),
+    ];
+    for (what, q, place) in ends {
+        let q = q?;
+        let (joint, gap) = q
+            .iter()
+            .zip(place.iter())
+            .map(|(x, y)| (x - y).abs())
+            .enumerate()
+            .fold(
+                (0, 0.0_f64),
+                |best, (j, g)| if g > best.1 { (j, g) } else { best },
+            );
+        if gap > join::JOIN_TOLERANCE || q.len() != place.len() {
+            return Some(format!(
+                "its motion {what} in another arm configuration than the place's (joint {} \
+                 differs by {})",
+                joint + 1,
+                f.angle(gap)
+            ));
+        }
+    }
+    None
 }
 
 /// The lazy evaluation's state: the places, the tour's scenario and every leg planned.
@@ -578,8 +614,8 @@ impl Lazy<'_> {
             .map(|&(a, b)| {
                 plan_one(
                     self.base,
-                    self.place(a).at,
-                    self.place(b).at,
+                    self.place(a),
+                    self.place(b),
                     self.spec.approach_height,
                 )
             })

@@ -101,7 +101,8 @@ pub fn reverse(o: &Outcome) -> Result<Outcome, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tour::{plan_one, tour_scenario};
+    use crate::robot::Robot;
+    use crate::tour::{place, plan_one, tour_branch, tour_scenario, with_model};
 
     /// Two balls on both sides of a pole, the ground, the basket (cm).
     const FIELD: &str = "name = \"rev\"\n[units]\nlength = \"cm\"\n[robot]\n\
@@ -122,7 +123,17 @@ mod tests {
         let spec = s.tour.as_ref().expect("tour");
         let base = tour_scenario(&s, spec);
         let (a, b) = (spec.balls[0], spec.balls[1]);
-        let fwd = plan_one(&base, a, b, spec.approach_height).0.expect("leg");
+        let robot = Robot::from_spec(base.robot.as_ref().expect("robot")).expect("robot");
+        let branch = tour_branch(&base, &robot);
+        let h = spec.approach_height;
+        let (pa, pb) = with_model(&base, &robot, |model| {
+            (
+                place(&base, &robot, model, branch, a, h).expect("place a"),
+                place(&base, &robot, model, branch, b, h).expect("place b"),
+            )
+        })
+        .expect("model");
+        let fwd = plan_one(&base, &pa, &pb, h).0.expect("leg");
         assert!(reversible(&fwd));
         let rev = reverse(&fwd).expect("reverse");
         assert!(rev.verified(), "{:?}", rev.verification);

@@ -118,6 +118,29 @@ fn a_custom_chains_legs_meet_at_every_place() {
     assert_eq!(picked, 4);
 }
 
+/// `scenarios/tour/six-joint-field.toml`: a six-joint arm of the UR5's shape (no analytic IK,
+/// eight shapes per pose) over a field of five balls round its base and a basket. A leg's path IK, continued from the start place's
+/// configuration, arrived at the goal in another shape (joint 1 or 3 turned by 200-240°) on
+/// 11 of its 15 legs, so the legs did not meet and the tour failed; each leg now solves its
+/// descent back from the goal place's configuration and crosses between the two raised
+/// configurations, and a leg that still arrives elsewhere is a failed leg, not a failed tour.
+#[test]
+fn a_six_joint_arms_legs_arrive_in_each_places_configuration() {
+    let text = include_str!("../../../../scenarios/tour/six-joint-field.toml");
+    assert!(text.contains("convention = \"standard\""));
+    let report = tour_json("tour-six-joint", text, &[]);
+    assert_eq!(report["status"], "verified");
+    assert_eq!(report["verification"]["verified"], true);
+    assert!(report["skipped"].as_array().expect("skipped").is_empty());
+    let picked: usize = report["trips"]
+        .as_array()
+        .expect("trips")
+        .iter()
+        .map(|t| t.as_array().expect("trip").len())
+        .sum();
+    assert_eq!(picked, 5);
+}
+
 /// Every order of `n` balls split into trips of at most `capacity`, the least total on
 /// `times` (brute force, independent of pick-tour).
 fn brute_force(n: usize, capacity: usize, dwell: f64, times: &BTreeMap<(Node, Node), f64>) -> f64 {
@@ -424,6 +447,7 @@ fn the_example_tours_validate() {
     for file in [
         "scenarios/tour/tennis-court.toml",
         "scenarios/tour/field-20.toml",
+        "scenarios/tour/six-joint-field.toml",
     ] {
         let r = pickup(&["validate", file]);
         assert_eq!(r.code, 0, "{file}: {}", r.stderr);
