@@ -92,6 +92,20 @@ fn capacity_three_is_never_slower_than_capacity_one() {
     assert!(f(&three["nearest"]["total_time"]) >= t3 - 1e-9);
 }
 
+/// A verified tour report that skipped no ball and picked `balls` in its trips.
+fn assert_verified_picking_all(report: &serde_json::Value, balls: usize) {
+    assert_eq!(report["status"], "verified");
+    assert_eq!(report["verification"]["verified"], true);
+    assert!(report["skipped"].as_array().expect("skipped").is_empty());
+    let picked: usize = report["trips"]
+        .as_array()
+        .expect("trips")
+        .iter()
+        .map(|t| t.as_array().expect("trip").len())
+        .sum();
+    assert_eq!(picked, balls);
+}
+
 /// The paper's arm written out as modified D-H links (test_support's custom arm): a custom
 /// chain, so every configuration comes from numeric IK, and a leg's end at a place (IK
 /// continued down onto it) and the next leg's start there (IK from the seeds) are two solves
@@ -106,21 +120,12 @@ fn a_custom_chains_legs_meet_at_every_place() {
     let text = field(&BALLS[..4], 2).replace("[robot]\npreset = \"paper-5dof\"\n", links);
     assert!(text.contains("convention = \"modified\""));
     let report = tour_json("tour-custom-chain", &text, &[]);
-    assert_eq!(report["status"], "verified");
-    assert_eq!(report["verification"]["verified"], true);
-    assert!(report["skipped"].as_array().expect("skipped").is_empty());
-    let picked: usize = report["trips"]
-        .as_array()
-        .expect("trips")
-        .iter()
-        .map(|t| t.as_array().expect("trip").len())
-        .sum();
-    assert_eq!(picked, 4);
+    assert_verified_picking_all(&report, 4);
 }
 
 /// `scenarios/tour/six-joint-field.toml`: a six-joint arm of the UR5's shape (no analytic IK,
-/// eight shapes per pose) over a field of five balls round its base and a basket. A leg's path IK, continued from the start place's
-/// configuration, arrived at the goal in another shape (joint 1 or 3 turned by 200-240°) on
+/// eight shapes per pose) over a field of five balls round its base and a basket. A leg's
+/// path IK, continued from the start place's configuration, arrived at the goal in another shape (joint 1 or 3 turned by 200-240°) on
 /// 11 of its 15 legs, so the legs did not meet and the tour failed; each leg now solves its
 /// descent back from the goal place's configuration and crosses between the two raised
 /// configurations, and a leg that still arrives elsewhere is a failed leg, not a failed tour.
@@ -129,16 +134,7 @@ fn a_six_joint_arms_legs_arrive_in_each_places_configuration() {
     let text = include_str!("../../../../scenarios/tour/six-joint-field.toml");
     assert!(text.contains("convention = \"standard\""));
     let report = tour_json("tour-six-joint", text, &[]);
-    assert_eq!(report["status"], "verified");
-    assert_eq!(report["verification"]["verified"], true);
-    assert!(report["skipped"].as_array().expect("skipped").is_empty());
-    let picked: usize = report["trips"]
-        .as_array()
-        .expect("trips")
-        .iter()
-        .map(|t| t.as_array().expect("trip").len())
-        .sum();
-    assert_eq!(picked, 5);
+    assert_verified_picking_all(&report, 5);
 }
 
 /// Every order of `n` balls split into trips of at most `capacity`, the least total on
