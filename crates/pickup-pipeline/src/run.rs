@@ -613,7 +613,9 @@ struct Attempt {
 /// the quintic trajectory, verification, the executed path's deviation. With `strict` and
 /// via-point motion (which leaves the joint-space line), waypoints are also inserted in the
 /// segments whose sampled executed path strays, and the path is timed again, at most
-/// [`MAX_INSERTION_ROUNDS`] times.
+/// [`MAX_INSERTION_ROUNDS`] times. With `ranged`, a `smooth` motion also keeps the joints
+/// within their position ranges ([`Robot::motion_limits`]); without, the verification alone
+/// checks them.
 #[allow(clippy::too_many_arguments)]
 fn execute(
     scenario: &Scenario,
@@ -623,6 +625,7 @@ fn execute(
     start: &IkStart,
     tolerance: f64,
     strict: bool,
+    ranged: bool,
 ) -> Result<Attempt, PipelineError> {
     let mut path = planner_run.plan.path.clone();
     path.dedup_by(|a, b| (*a - *b).length() < PATH_POINT_MERGE);
@@ -635,7 +638,7 @@ fn execute(
         Ok((next, joints))
     };
     let timed = time_path_within(
-        scenario, robot, model, path, joints, tolerance, strict, &refine,
+        scenario, robot, model, path, joints, tolerance, strict, ranged, &refine,
     )?;
     finish_attempt(scenario, robot, model, planner_run, timed)
 }
@@ -675,6 +678,7 @@ fn time_path_within(
     joints: Vec<Vec<f64>>,
     tolerance: f64,
     strict: bool,
+    ranged: bool,
     refine: &Refine<'_>,
 ) -> Result<Timed, PipelineError> {
     let mut timing_spec = scenario.timing.clone();
@@ -693,9 +697,15 @@ fn time_path_within(
             }
         }
     }
+    let limits = if ranged {
+        robot.motion_limits()
+    } else {
+        robot.rate_limits()
+    };
     let (path, joints, mut timing, trajectory) = time_path_refined(
         scenario,
         robot,
+        &limits,
         &timing_spec,
         (path, joints),
         tolerance,
@@ -711,6 +721,7 @@ fn time_path_within(
 fn time_path_refined(
     scenario: &Scenario,
     robot: &Robot,
+    limits: &[quintic::Limits],
     timing_spec: &crate::scenario::TimingSpec,
     (mut path, mut joints): (Vec<DVec3>, Vec<Vec<f64>>),
     tolerance: f64,
@@ -720,11 +731,7 @@ fn time_path_refined(
     let rate = scenario.output.sample_rate;
     let mut rounds = 0;
     loop {
-        // Without the position ranges: where a `smooth` motion through a start's IK swings
-        // past a range, verification rejects it and the next start is tried, which on the
-        // chain study gives faster motions than keeping the first start's motion inside
-        // (`quintic::smooth` enforces a range by rejecting steps, no rows of its own).
-        let timing = time_path(timing_spec, &joints, &robot.rate_limits())?;
+        let timing = time_path(timing_spec, &joints, limits)?;
         let trajectory = Trajectory::new(
             &joints,
             &timing.durations(),
@@ -833,6 +840,22 @@ impl Attempt {
     }
 }
 
+/// Whether `a` failed verification only because a joint left its position range, in a
+/// `smooth` motion (which a range can constrain; rest-to-rest pieces are monotone).
+fn swings_past_a_range(a: &Attempt) -> bool {
+    let smooth = a.timing.spline.is_some()
+        && a.timing
+            .fallback
+            .as_ref()
+            .is_none_or(|f| f.motion == Motion::Smooth);
+    let failed = a.verification.failed_checks();
+    smooth
+        && !failed.is_empty()
+        && failed
+            .iter()
+            .all(|f| f.check == crate::verify::Check::Position)
+}
+
 /// Executes a joint-space plan (configurations `waypoints`, rad, every straight edge
 /// certified clear): joint-space midpoints inserted wherever the tool, moving along the
 /// joint-space line, strays more than `tolerance` (m) from the chord between the tool points
@@ -867,7 +890,7 @@ fn execute_joints(
     let mut rounds = 0;
     loop {
         let timed = time_path_within(
-            scenario, robot, model, current.0, current.1, tolerance, true, &refine,
+            scenario, robot, model, current.0, current.1, tolerance, true, false, &refine,
         )?;
         let attempt = finish_attempt(scenario, robot, model, planner_run.clone(), timed)?;
         let ran = attempt
@@ -986,6 +1009,7 @@ fn rest_to_rest_on_edges(
     let (path, joints, mut timing, trajectory) = time_path_refined(
         scenario,
         robot,
+        &robot.rate_limits(),
         &timing_spec,
         (path, joints),
         f64::INFINITY,
@@ -1791,7 +1815,16 @@ fn plan_with(
         for start in &starts {
             // No waypoint insertion: across, the motion is free to leave the Cartesian line.
             let free = f64::INFINITY;
-            let attempt = execute(scenario, &robot, &model, run.clone(), start, free, false);
+            let attempt = execute(
+                scenario,
+                &robot,
+                &model,
+                run.clone(),
+                start,
+                free,
+                false,
+                false,
+            );
             if let Ok(a) = attempt
                 && a.verified()
             {
@@ -1821,6 +1854,7 @@ fn plan_with(
     let mut first: Option<Result<Attempt, PipelineError>> = None;
     // Whole-arm replanning helps only where the arm met something.
     let mut collided = false;
+    let mut past_range: Vec<&IkStart> = Vec::new();
     for start in &starts {
         let attempt = execute(
             scenario,
@@ -1830,17 +1864,41 @@ fn plan_with(
             start,
             tolerance,
             scenario.planner.path_tolerance.is_some(),
+            false,
         );
         match attempt {
             Ok(a) if a.verified() => {
                 return Ok(conclude(a, PlannerUsed::ToolPoint(scenario.planner.method)));
             }
             other => {
+                if other.as_ref().is_ok_and(swings_past_a_range) {
+                    past_range.push(start);
+                }
                 collided |= other
                     .as_ref()
                     .is_ok_and(|a| !a.verification.collision_free());
                 first.get_or_insert(other);
             }
+        }
+    }
+    // No start verified, and some failed only by a `smooth` motion swinging past a joint's
+    // position range: those starts again, the motion kept within the ranges (slower than
+    // the unconstrained one, which is why the other starts go first).
+    for start in past_range {
+        let attempt = execute(
+            scenario,
+            &robot,
+            &model,
+            planner_run.clone(),
+            start,
+            tolerance,
+            scenario.planner.path_tolerance.is_some(),
+            true,
+        );
+        if let Ok(a) = attempt
+            && a.verified()
+        {
+            return Ok(conclude(a, PlannerUsed::ToolPoint(scenario.planner.method)));
         }
     }
     let mut tool_space_ran = false;
@@ -1871,6 +1929,7 @@ fn plan_with(
                         &IkStart::Branch(Some(*branch)),
                         tol,
                         true,
+                        false,
                     );
                     match attempt {
                         Ok(a) if a.verified() => {

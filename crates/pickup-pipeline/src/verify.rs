@@ -180,7 +180,7 @@ impl Verification {
 
     /// [`Self::findings`] without their sentences (empty `message`). A check whose value is
     /// NaN fails.
-    fn failed_checks(&self) -> Vec<Finding> {
+    pub(crate) fn failed_checks(&self) -> Vec<Finding> {
         let mut out = Vec::new();
         let rates = [
             (Check::Velocity, self.velocity, Quantity::AngularVelocity),

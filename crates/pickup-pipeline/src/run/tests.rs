@@ -58,6 +58,7 @@ fn joint_route(corner_rounds: usize) -> (Attempt, Attempt) {
         attempt.joints.clone(),
         tolerance,
         true,
+        false,
         &refine,
     )
     .expect("times");

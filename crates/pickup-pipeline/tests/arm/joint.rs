@@ -396,3 +396,33 @@ fn every_plan_with_exit_0_passes_an_independent_whole_arm_recheck_at_every_sampl
     assert!(whole_arm >= 2, "{whole_arm} whole-arm replans among them");
     assert!(samples > 1000, "{samples} samples re-checked");
 }
+
+/// The leg from ball 0 to ball 2 of `scenarios/tour/six-joint-field.toml` (a tour leg:
+/// 8 cm straight up, across, 8 cm straight down, `smooth`): its one start's spline swung
+/// 0.002 deg past joint 1's +180 deg limit, so the leg failed verification. No other start
+/// exists for a leg (it must start in the place's configuration), so that start is timed
+/// again with the motion kept within the joints' ranges, and verifies.
+#[test]
+fn a_leg_whose_smooth_motion_swings_past_a_joint_limit_is_timed_within_the_ranges() {
+    let text = format!(
+        "{}[task]\nstart = [0.5, 0.1, 0.05]\ngoal = [-0.45, 0.2, 0.05]\n\
+         [[obstacles]]\nshape = \"ground\"\n\
+         [[obstacles]]\nshape = \"box\"\ncenter = [0.0, -0.5, 0.05]\nhalf_extents = [0.06, 0.06, 0.05]\n\
+         [timing]\nmotion = \"smooth\"\n[output]\nsample_rate = 100\n",
+        test_support::UR5_SHAPED_ROBOT
+    );
+    let s = scenario::parse(&text, "leg.toml", "leg").expect("valid");
+    let v = run::Verticals {
+        lift: 0.08,
+        descent: 0.08,
+    };
+    let o = run::plan_leg(&s, v).expect("plan");
+    assert!(o.verified(), "{:?}", o.verification.violations(s.units));
+    assert!(recheck_arm(&o) > 100);
+    // Re-checked here: every joint within its limits at every sample.
+    for sample in o.trajectory.sample(200.0).expect("samples") {
+        for (q, joint) in sample.position.iter().zip(o.robot.chain().joints()) {
+            assert!(*q >= joint.min - 1e-9 && *q <= joint.max + 1e-9, "{q}");
+        }
+    }
+}
