@@ -1855,18 +1855,15 @@ fn plan_with(
     // Whole-arm replanning helps only where the arm met something.
     let mut collided = false;
     let mut past_range: Vec<&IkStart> = Vec::new();
+    let tool_path = |start: &IkStart, ranged: bool| {
+        let strict = scenario.planner.path_tolerance.is_some();
+        let run = planner_run.clone();
+        execute(
+            scenario, &robot, &model, run, start, tolerance, strict, ranged,
+        )
+    };
     for start in &starts {
-        let attempt = execute(
-            scenario,
-            &robot,
-            &model,
-            planner_run.clone(),
-            start,
-            tolerance,
-            scenario.planner.path_tolerance.is_some(),
-            false,
-        );
-        match attempt {
+        match tool_path(start, false) {
             Ok(a) if a.verified() => {
                 return Ok(conclude(a, PlannerUsed::ToolPoint(scenario.planner.method)));
             }
@@ -1885,17 +1882,7 @@ fn plan_with(
     // position range: those starts again, the motion kept within the ranges (slower than
     // the unconstrained one, which is why the other starts go first).
     for start in past_range {
-        let attempt = execute(
-            scenario,
-            &robot,
-            &model,
-            planner_run.clone(),
-            start,
-            tolerance,
-            scenario.planner.path_tolerance.is_some(),
-            true,
-        );
-        if let Ok(a) = attempt
+        if let Ok(a) = tool_path(start, true)
             && a.verified()
         {
             return Ok(conclude(a, PlannerUsed::ToolPoint(scenario.planner.method)));
