@@ -532,13 +532,7 @@ pub fn json(o: &Outcome) -> JsonReport {
             .map(|q| q.iter().map(|&a| f.angle_number(a)).collect())
             .collect(),
         timing_method: s.timing.method.name().into(),
-        motion: o
-            .timing
-            .fallback
-            .as_ref()
-            .map_or(s.timing.motion, |f| f.motion)
-            .name()
-            .into(),
+        motion: o.timing.ran(s.timing.motion).name().into(),
         motion_fallback: o.timing.fallback.as_ref().map(|f| JsonMotionFallback {
             asked: s.timing.motion.name().into(),
             reason: f.reason.clone(),

@@ -841,15 +841,11 @@ impl Attempt {
 }
 
 /// Whether `a` failed verification only because a joint left its position range, in a
-/// `smooth` motion (which a range can constrain; rest-to-rest pieces are monotone).
-fn swings_past_a_range(a: &Attempt) -> bool {
-    let smooth = a.timing.spline.is_some()
-        && a.timing
-            .fallback
-            .as_ref()
-            .is_none_or(|f| f.motion == Motion::Smooth);
+/// `smooth` motion (`asked`: the scenario's motion; a range can constrain `smooth`, while
+/// rest-to-rest pieces are monotone and `optimal` returns only verified motions).
+fn swings_past_a_range(a: &Attempt, asked: Motion) -> bool {
     let failed = a.verification.failed_checks();
-    smooth
+    a.timing.ran(asked) == Motion::Smooth
         && !failed.is_empty()
         && failed
             .iter()
@@ -893,11 +889,7 @@ fn execute_joints(
             scenario, robot, model, current.0, current.1, tolerance, true, false, &refine,
         )?;
         let attempt = finish_attempt(scenario, robot, model, planner_run.clone(), timed)?;
-        let ran = attempt
-            .timing
-            .fallback
-            .as_ref()
-            .map_or(scenario.timing.motion, |f| f.motion);
+        let ran = attempt.timing.ran(scenario.timing.motion);
         // `rest-to-rest` follows the edges; a certified `optimal` motion is verified.
         if attempt.verification.collision_free() || !matches!(ran, Motion::Smooth | Motion::Via) {
             return Ok(attempt);
@@ -981,11 +973,7 @@ fn rest_to_rest_on_edges(
     attempt: &Attempt,
     rounds: usize,
 ) -> Result<Attempt, PipelineError> {
-    let ran = attempt
-        .timing
-        .fallback
-        .as_ref()
-        .map_or(scenario.timing.motion, |f| f.motion);
+    let ran = attempt.timing.ran(scenario.timing.motion);
     let collision = attempt
         .verification
         .findings(scenario.units)
@@ -1868,7 +1856,10 @@ fn plan_with(
                 return Ok(conclude(a, PlannerUsed::ToolPoint(scenario.planner.method)));
             }
             other => {
-                if other.as_ref().is_ok_and(swings_past_a_range) {
+                if other
+                    .as_ref()
+                    .is_ok_and(|a| swings_past_a_range(a, scenario.timing.motion))
+                {
                     past_range.push(start);
                 }
                 collided |= other

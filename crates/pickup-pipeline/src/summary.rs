@@ -317,7 +317,7 @@ pub fn paper_tables(o: &Outcome) -> Vec<HtmlTable> {
         caption: format!(
             "Joint times (s), method {}, motion {}, the shape of the paper's Table 6",
             s.timing.method.name(),
-            s.timing.motion.name()
+            o.timing.ran(s.timing.motion).name()
         ),
         header: std::iter::once("segment".to_string())
             .chain((1..=dof).map(|j| format!("joint{j}")))

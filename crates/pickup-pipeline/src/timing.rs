@@ -176,6 +176,13 @@ impl PathTiming {
         self.segments.iter().map(|s| s.duration).collect()
     }
 
+    /// The motion that ran: `asked` (the scenario's `timing.motion`) unless a fallback
+    /// replaced it.
+    #[must_use]
+    pub fn ran(&self, asked: Motion) -> Motion {
+        self.fallback.as_ref().map_or(asked, |f| f.motion)
+    }
+
     /// Total optimised time (s).
     #[must_use]
     pub fn total(&self) -> f64 {

@@ -173,6 +173,16 @@ fn a_custom_chain_with_the_tool_held_falls_back_to_smooth_and_says_why() {
         line.starts_with("motion smooth (in place of optimal): total"),
         "{line}"
     );
+    // The joint-times table names the motion that ran too.
+    let captions: Vec<String> = summary::paper_tables(&o)
+        .into_iter()
+        .map(|t| t.caption)
+        .collect();
+    assert!(
+        captions.iter().any(|c| c.contains("motion smooth,")),
+        "{captions:?}"
+    );
+    assert!(!captions.iter().any(|c| c.contains("motion optimal")));
 }
 
 /// The arm study's seed 36 (`benches/examples/arm_scenes`, elbow-up): the whole-arm path's
