@@ -789,9 +789,10 @@ fn next_trust_radius(rho: f64, ratio: f64) -> f64 {
 ///
 /// Where a joint has a position range ([`Limits::position`]), every piece stays within it
 /// (exact extrema). The optimum without the ranges is computed first and returned where it
-/// stays within them; otherwise the optimisation runs again keeping every seed and every
-/// accepted step within them (no time scale brings a joint back into its range, so a step
-/// that leaves it is rejected), within what is left of
+/// stays within them; otherwise the optimisation runs again with the ranges in its
+/// subproblems (position rows; a knot at a range's edge keeps velocity 0 and an inward
+/// acceleration) and every seed and accepted step within them (no time scale brings a joint
+/// back into its range, so a step that leaves it is rejected), within what is left of
 /// [`SplineOptions::max_wall_time`]. Keeping the iterates inside from the start would
 /// cost the common case: their path to an optimum inside the ranges may pass outside.
 ///

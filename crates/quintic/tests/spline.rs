@@ -513,7 +513,7 @@ fn range_excess(spline: &Spline, limits: &[Limits]) -> f64 {
 /// A joint that turns back at the edge of its range, 0 → 0.9 → 1.0 → 0.2 rad with the range
 /// [0, 1] rad: unconstrained, the minimum-time spline passes the turning point moving and
 /// swings past it; with the range it stays within, certified, slower but still faster
-/// than rest-to-rest.
+/// than rest-to-rest (measured: 4.6065 s, 4.7194 s, 5.5541 s).
 #[test]
 fn a_joint_turning_back_at_its_range_edge_stays_within_the_range() {
     let points: Vec<Vec<f64>> = [0.0, 0.9, 1.0, 0.2].iter().map(|&q| vec![q]).collect();
@@ -533,8 +533,11 @@ fn a_joint_turning_back_at_its_range_edge_stays_within_the_range() {
         "turning back: unconstrained {:.4} s, within the range {:.4} s, rest-to-rest {:.4} s",
         unconstrained.total_duration(),
         s.total_duration(),
-        rest_to_rest_total(&points, &ranged)
+        rest_to_rest_total(&points, &ranged),
     );
+    // The range's rows and the knot at its edge held at rest let the programme converge,
+    // where rejecting the steps that leave the range alone stalled at the seed.
+    assert_eq!(s.report().stop, StopReason::Converged, "{:?}", s.report());
     assert!(s.total_duration() >= unconstrained.total_duration());
     assert!(s.total_duration() < rest_to_rest_total(&points, &ranged));
 }

@@ -25,6 +25,9 @@ const H_POWER: [i32; 5] = [0, 1, 1, 2, 2];
 /// Which derivative a limit is on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Order {
+    /// Position (the change `q(s) - p0` from the piece's start; a position row adds the
+    /// start's own offset).
+    Position = 0,
     /// Velocity (first derivative).
     Velocity = 1,
     /// Acceleration (second derivative).
@@ -148,24 +151,30 @@ impl Piece {
     }
 
     /// Phases strictly inside (0, 1) where the `order` derivative has an interior
-    /// extremum (roots of the next derivative): at most three.
-    pub(crate) fn critical_phases(&self, order: Order) -> ([f64; 3], usize) {
+    /// extremum (roots of the next derivative): at most four.
+    pub(crate) fn critical_phases(&self, order: Order) -> ([f64; 4], usize) {
         interior_extrema(&self.time_derivative_poly(order as usize + 1), order)
     }
 }
 
 /// Roots strictly inside (0, 1) of `next` (the derivative of a polynomial of the degree of
-/// the `order` derivative of a quintic: cubic, quadratic or linear).
-fn interior_extrema(next: &[f64; 6], order: Order) -> ([f64; 3], usize) {
-    let mut out = [0.0; 3];
+/// the `order` derivative of a quintic: quartic, cubic, quadratic or linear).
+fn interior_extrema(next: &[f64; 6], order: Order) -> ([f64; 4], usize) {
+    let mut out = [0.0; 4];
     let mut count = 0;
     let mut push = |s: f64| {
-        if s > 0.0 && s < 1.0 && count < 3 {
+        if s > 0.0 && s < 1.0 && count < 4 {
             out[count] = s;
             count += 1;
         }
     };
     match order {
+        Order::Position => {
+            for s in roots::quartic_in(next[4], next[3], next[2], next[1], next[0], 0.0, 1.0).iter()
+            {
+                push(s);
+            }
+        }
         Order::Velocity => {
             for s in roots::cubic_in(next[3], next[2], next[1], next[0], 0.0, 1.0).iter() {
                 push(s);

@@ -26,14 +26,17 @@
 //! correction rounds keep both signs): on experiment 2 that saves a quarter of the rows
 //! for the same totals. Knot velocities and accelerations are bounded exactly by
 //! the box (they are variables); those the couplings solve for by rows of their limits,
-//! where the box of the kept variables can reach them.
+//! where the box of the kept variables can reach them. A joint's position range (fixed knots)
+//! is a row family of its own, `|q(s) - centre| <= half-width` at the same phases (the
+//! extrema from the velocity's quartic); a knot at the range's edge keeps velocity 0 and an
+//! inward acceleration through its box.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 
 use super::basis::{Order, PIECE_VARIABLES, Piece, abs_max};
 use super::{Iterate, LinearCoupling, SolveCounts, SplineOptions};
-use crate::{Limits, MIN_DURATION};
+use crate::{Limits, MIN_DURATION, RANGE_TOLERANCE};
 
 /// Weight of the proximal term (relative to the linear objective of one piece).
 const PROXIMAL_WEIGHT: f64 = 1e-3;
@@ -77,6 +80,19 @@ const FREE_SOLVER_TOLERANCE: f64 = 1e-7;
 /// Correction rounds of a fixed-knot subproblem stop once the uniform time scale that
 /// certifies the trial step is at most `1 + CORRECTION_ENOUGH × predicted decrease`.
 const CORRECTION_ENOUGH: f64 = 0.1;
+
+/// `+1` where `q` (rad) lies at the upper edge of `l`'s position range (within
+/// [`RANGE_TOLERANCE`]), `-1` at the lower edge, `None` inside it or without a range.
+fn range_edge(l: &Limits, q: f64) -> Option<f64> {
+    let (lo, hi) = l.position?;
+    if q >= hi - RANGE_TOLERANCE {
+        Some(1.0)
+    } else if q <= lo + RANGE_TOLERANCE {
+        Some(-1.0)
+    } else {
+        None
+    }
+}
 
 /// A [`Layout`] accessor: the variable of knot `k`, joint `j`, if any.
 type ColumnOf = fn(&Layout, usize, usize) -> Option<usize>;
@@ -230,6 +246,27 @@ pub(crate) fn solve_counted(
                     upper[c] = rho.min(limit_bounds[c].1);
                 }
             }
+            // A fixed knot at the edge of its joint's range: any velocity there takes the
+            // joint out on one side, and an acceleration away from the range's inside on
+            // both; so the velocity stays 0 and the acceleration points inward (rows at
+            // phases near the knot could only chase that limit).
+            if free.is_none()
+                && let Some(edge) = range_edge(l, it.p[k * layout.dof + j])
+                && let (Some(cv), Some(ca)) = (layout.velocity(k, j), layout.acceleration(k, j))
+            {
+                let (v, a) = (it.velocity(k, j), it.acceleration(k, j));
+                lower[cv] = (-v / l.velocity).min(0.0).max(lower[cv]);
+                upper[cv] = (-v / l.velocity).max(0.0).min(upper[cv]);
+                if v == 0.0 {
+                    (lower[cv], upper[cv]) = (0.0, 0.0);
+                }
+                let inward = -a / l.acceleration;
+                if edge > 0.0 {
+                    upper[ca] = upper[ca].min(inward.max(0.0)).max(lower[ca]);
+                } else {
+                    lower[ca] = lower[ca].max(inward.min(0.0)).min(upper[ca]);
+                }
+            }
         }
     }
 
@@ -292,19 +329,31 @@ pub(crate) fn solve_counted(
             let piece = it.piece(i, j);
             let cols = layout.piece_columns(i, j);
             let mut orders = vec![
-                (Order::Velocity, l.velocity),
-                (Order::Acceleration, l.acceleration),
+                (Order::Velocity, l.velocity, 0.0),
+                (Order::Acceleration, l.acceleration, 0.0),
             ];
             if let Some(jerk) = l.jerk {
-                orders.push((Order::Jerk, jerk));
+                orders.push((Order::Jerk, jerk, 0.0));
             }
-            for (order, limit) in orders {
+            // A position range as `|q(s) - centre| <= half-width` (fixed knots: the free
+            // knots' own positions are certified by the acceptance test alone).
+            if let Some((lo, hi)) = l.position
+                && free.is_none()
+                && hi > lo
+            {
+                // The rows keep half the acceptance's allowance inside the range: no time
+                // scale repairs a position, so a step the model lets out is lost.
+                let (centre, half) = (0.5 * (lo + hi), 0.5 * (hi - lo) + 0.5 * RANGE_TOLERANCE);
+                orders.push((Order::Position, half, it.p[i * layout.dof + j] - centre));
+            }
+            for (order, limit, offset) in orders {
                 let c = Constraint {
                     piece,
                     segment: i,
                     joint: j,
                     order,
                     limit,
+                    offset,
                     cols,
                 };
                 let (critical, count) = piece.critical_phases(order);
@@ -397,9 +446,15 @@ pub(crate) fn solve_counted(
         for (index, c) in constraints.iter().enumerate() {
             let piece = trial.piece(c.segment, c.joint);
             let zero = [0.0; PIECE_VARIABLES];
-            let (s, value) = abs_max(&piece.model_poly(c.order as usize, &zero), c.order);
+            let mut m = piece.model_poly(c.order as usize, &zero);
+            m[0] += c.offset;
+            let (s, value) = abs_max(&m, c.order);
             let at_knot = c.order != Order::Jerk && (s <= 0.0 || s >= 1.0);
-            if value > c.limit * (1.0 + CUT_TOLERANCE) && !at_knot {
+            let over = match c.order {
+                Order::Position => value > c.limit,
+                _ => value > c.limit * (1.0 + CUT_TOLERANCE),
+            };
+            if over && !at_knot {
                 violated = true;
                 add_collocation_rows(&mut rows, index, c, s, &scale, rho, false);
             }
@@ -428,6 +483,7 @@ pub(crate) fn solve_counted(
             if trial
                 .required_scale(limits)
                 .is_ok_and(|lambda| lambda <= 1.0 + CORRECTION_ENOUGH * predicted)
+                && trial.within_range(limits).unwrap_or(false)
             {
                 break;
             }
@@ -727,6 +783,10 @@ struct Constraint {
     joint: usize,
     order: Order,
     limit: f64,
+    /// What the row's value adds to the piece's `order` derivative: for a position row
+    /// the piece's start less its range's centre (fixed knots; `limit` is the half-width),
+    /// 0 otherwise.
+    offset: f64,
     /// Variable index of `h, v0, v1, a0, a1` (none for the fixed end states).
     cols: [Option<usize>; PIECE_VARIABLES],
 }
@@ -850,7 +910,7 @@ fn add_collocation_rows(
     facing_only: bool,
 ) {
     let sens = c.piece.sensitivity(c.order, s);
-    let g = sens.value / c.limit;
+    let g = (sens.value + c.offset) / c.limit;
     let mut full = [(0usize, 0.0f64); PIECE_VARIABLES];
     let mut count = 0;
     for (col, &grad) in c.cols.iter().zip(&sens.grad) {
