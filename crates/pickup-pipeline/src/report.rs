@@ -313,9 +313,12 @@ pub struct JsonSpline {
     pub knots: Vec<Vec<f64>>,
 }
 
-/// The spline block of an outcome whose motion is `smooth` or `optimal`.
+/// The spline block of an outcome whose motion (the one that ran) is `smooth` or `optimal`.
 fn spline_json(o: &Outcome, f: &Format) -> Option<JsonSpline> {
-    if !matches!(o.scenario.timing.motion, Motion::Smooth | Motion::Optimal) {
+    if !matches!(
+        o.timing.ran(o.scenario.timing.motion),
+        Motion::Smooth | Motion::Optimal
+    ) {
         return None;
     }
     let traj = &o.trajectory;

@@ -45,9 +45,9 @@ pub enum IkStart {
     /// paper's arm takes the solution nearest it.
     Configuration(Vec<f64>),
     /// Both ends given (a custom chain's leg of a pick tour, which must arrive in the
-    /// place's configuration): the points before the last occurrence of `junction` are
-    /// solved forward from `start` (as [`IkStart::Configuration`]), the rest backward from
-    /// the last point, seeded with `goal`. The two parts meet in one joint-space step into
+    /// place's configuration): the points before the last one within [`ANCHOR_MATCH`] of
+    /// `junction` are solved forward from `start` (as [`IkStart::Configuration`]), the rest
+    /// backward from the last point, seeded with `goal` (no such point: all forward). The two parts meet in one joint-space step into
     /// the junction, which need not be short (the shapes can differ).
     Anchored {
         /// A configuration at (or near) the first point.
@@ -71,6 +71,9 @@ pub struct PathIkError {
     #[source]
     pub source: KinError,
 }
+
+/// How near (m) a path point must be to [`IkStart::Anchored`]'s junction to be it.
+pub const ANCHOR_MATCH: f64 = 1e-6;
 
 /// Numeric IK settings used for custom chains.
 const NUMERIC_OPTIONS: NumericIkOptions = NumericIkOptions {
@@ -105,11 +108,14 @@ impl Robot {
     /// Every joint's velocity, acceleration and jerk limits, without position ranges.
     #[must_use]
     pub fn rate_limits(&self) -> Vec<quintic::Limits> {
-        (0..self.max_velocity.len())
-            .map(|j| quintic::Limits {
-                velocity: self.max_velocity[j],
-                acceleration: self.max_acceleration[j],
-                jerk: self.max_jerk[j],
+        self.max_velocity
+            .iter()
+            .zip(&self.max_acceleration)
+            .zip(&self.max_jerk)
+            .map(|((&velocity, &acceleration), &jerk)| quintic::Limits {
+                velocity,
+                acceleration,
+                jerk,
                 position: None,
             })
             .collect()
@@ -178,10 +184,14 @@ impl Robot {
 
     /// As [`Robot::path_ik`], starting as `start` says: the paper's arm on a branch when it
     /// is given and exists within limits at the first point; a custom chain from a
-    /// configuration (numeric IK at the first point seeded with it).
+    /// configuration (numeric IK at the first point seeded with it); with
+    /// [`IkStart::Anchored`], forward from its start up to the junction and backward from
+    /// its goal over the rest.
     ///
     /// # Errors
-    /// [`PathIkError`] naming the first point without a solution and why.
+    /// [`PathIkError`] naming the first point without a solution (in the order it is
+    /// solved: for the backward part of [`IkStart::Anchored`], the one nearest the goal) and
+    /// why.
     pub fn path_ik_on(
         &self,
         path: &[DVec3],
@@ -197,7 +207,12 @@ impl Robot {
                 goal,
                 junction,
             } => {
-                let k = path.iter().rposition(|p| p == junction).unwrap_or(0);
+                // The last point within `ANCHOR_MATCH` of the junction (a path's points may
+                // be rounded or merged on the way); none: the whole path forward.
+                let k = path
+                    .iter()
+                    .rposition(|p| (*p - *junction).length() <= ANCHOR_MATCH)
+                    .unwrap_or(path.len());
                 let mut head =
                     self.path_ik_on(&path[..k], tool, &IkStart::Configuration(start.clone()))?;
                 let back: Vec<DVec3> = path[k..].iter().rev().copied().collect();

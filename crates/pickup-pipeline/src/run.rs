@@ -924,9 +924,9 @@ fn midpoint(a: &[f64], b: &[f64]) -> Vec<f64> {
 }
 
 /// The pieces of `attempt`'s trajectory (one per pair of consecutive `attempt.joints`)
-/// where the whole arm is below its required clearance, above the ground or clear of
-/// itself at a sample ([`ArmClearance`] at the output's sample rate), and the piece of
-/// every collision the verification found between samples.
+/// where the whole arm's worst reading (obstacles with the required clearance, the ground,
+/// itself; [`ArmClearance`]) is below its requirement at a sample at the output's rate, and
+/// the piece of every collision the verification found between samples.
 fn colliding_pieces(
     scenario: &Scenario,
     model: &ArmModel<'_>,
@@ -1310,8 +1310,9 @@ fn plan_joint_route(
         ..apf_plan::Stats::default()
     };
     let run = PlannerRun::reached(scenario.planner.method, path, min_clearance, stats);
-    // The tool-free route's motion is free to tilt the tool too: `optimal` then applies
-    // (without couplings) where it could not hold a custom chain's tool.
+    // The tool-free route's motion is free to tilt the tool too (any chain): `optimal` then
+    // applies without couplings, where it could not hold a custom chain's tool and the
+    // paper's arm's couplings would contradict the tilting path.
     let freed;
     let scenario = if hold || !scenario.task.tool.hold {
         scenario

@@ -12,7 +12,8 @@ pub const RANGE_TOLERANCE: f64 = 1e-9;
 /// a prismatic joint).
 ///
 /// The fields are public for convenience; every function that uses them validates them
-/// (finite and strictly positive) and reports [`QuinticError::InvalidLimit`] otherwise.
+/// (the rates finite and strictly positive, [`QuinticError::InvalidLimit`] otherwise; the
+/// range finite and not reversed, [`QuinticError::InvalidRange`] otherwise).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Limits {
     /// Largest allowed |velocity| (rad/s).
