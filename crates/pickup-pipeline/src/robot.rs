@@ -47,8 +47,9 @@ pub enum IkStart {
     /// Both ends given (a custom chain's leg of a pick tour, which must arrive in the
     /// place's configuration): the points before the last one within [`ANCHOR_MATCH`] of
     /// `junction` are solved forward from `start` (as [`IkStart::Configuration`]), the rest
-    /// backward from the last point, seeded with `goal` (no such point: all forward). The two parts meet in one joint-space step into
-    /// the junction, which need not be short (the shapes can differ).
+    /// backward from the last point, seeded with `goal` (no such point: all forward). The
+    /// two parts meet in one joint-space step into the junction, which need not be short
+    /// (the shapes can differ).
     Anchored {
         /// A configuration at (or near) the first point.
         start: Vec<f64>,
@@ -325,36 +326,38 @@ pub const MAX_NUMERIC_SOLUTIONS: usize = 16;
 /// turn of any joint) gives no new solution.
 pub const DISTINCT_SHAPE: f64 = 1e-3;
 
-/// The `k`-th deterministic seed of numeric IK: `k = 0` the joint-space centre (zero,
-/// clamped into the limits), then the points of a low-discrepancy sequence (Roberts' R_d
-/// sequence, `frac(1/2 + k α_j)` with `α_j = g^-(j+1)` and `g` the root of
+/// The deterministic seeds of numeric IK, `k = 0, 1, ...`: `k = 0` the joint-space centre
+/// (zero, clamped into the limits), then the points of a low-discrepancy sequence (Roberts'
+/// R_d sequence, `frac(1/2 + k α_j)` with `α_j = g^-(j+1)` and `g` the root of
 /// `g^(d+1) = g + 1`) over each joint's limits, at most one turn from its lower limit
 /// (angles a turn apart are one configuration), so that the seeds spread evenly over the
 /// configurations of any number of joints. [`Robot::ik_solutions`] and the restarts of the
-/// path's numeric IK use them.
-fn numeric_seed(chain: &Chain, k: usize) -> Vec<f64> {
+/// path's numeric IK use them (the caller bounds how many it takes).
+fn numeric_seeds(chain: &Chain) -> impl Iterator<Item = Vec<f64>> + '_ {
     let joints = chain.joints();
     let d = joints.len();
-    // g by a fixed number of Newton steps from 2 (converges for every d >= 1).
+    // g by a fixed number of Newton steps from 2 (converges for every d >= 1), once.
     let mut g = 2.0f64;
     for _ in 0..30 {
         let f = g.powi(d as i32 + 1) - g - 1.0;
         let df = (d as f64 + 1.0) * g.powi(d as i32) - 1.0;
         g -= f / df;
     }
-    joints
-        .iter()
-        .enumerate()
-        .map(|(j, l)| {
-            if k == 0 {
-                return 0.0f64.clamp(l.min, l.max);
-            }
-            let (lo, hi) = (l.min, l.max.min(l.min + std::f64::consts::TAU));
-            let alpha = g.powi(-(j as i32 + 1));
-            let u = (0.5 + k as f64 * alpha).fract();
-            lo + u * (hi - lo)
-        })
-        .collect()
+    (0usize..).map(move |k| {
+        joints
+            .iter()
+            .enumerate()
+            .map(|(j, l)| {
+                if k == 0 {
+                    return 0.0f64.clamp(l.min, l.max);
+                }
+                let (lo, hi) = (l.min, l.max.min(l.min + std::f64::consts::TAU));
+                let alpha = g.powi(-(j as i32 + 1));
+                let u = (0.5 + k as f64 * alpha).fract();
+                lo + u * (hi - lo)
+            })
+            .collect()
+    })
 }
 
 /// Whether two link polylines differ by more than [`DISTINCT_SHAPE`] at some point.
@@ -389,11 +392,10 @@ impl Robot {
             Kinematics::Chain(chain) => {
                 let goal = numeric_target(&target, tool);
                 let mut out: Vec<(Vec<f64>, Vec<DVec3>)> = Vec::new();
-                for k in 0..=SOLUTION_SEEDS {
+                for seed in numeric_seeds(chain).take(SOLUTION_SEEDS + 1) {
                     if out.len() >= MAX_NUMERIC_SOLUTIONS {
                         break;
                     }
-                    let seed = numeric_seed(chain, k);
                     if let Ok(solution) =
                         dh_kin::solve_numeric(chain, &goal, &seed, &NUMERIC_OPTIONS)
                         && chain.check_limits(&solution.q).is_ok()
@@ -411,7 +413,7 @@ impl Robot {
 
 /// Numeric IK seeded with `previous` (the previous path point) or, failing that, with the
 /// joint-space centre and then [`NUMERIC_RESTARTS`] deterministic seeds spread over the
-/// limits ([`numeric_seed`]). Returns the first converged solution, or the first error.
+/// limits ([`numeric_seeds`]). Returns the first converged solution, or the first error.
 fn numeric_ik(
     chain: &Chain,
     goal: &NumericTarget,
@@ -420,7 +422,7 @@ fn numeric_ik(
     let seeds = previous
         .map(<[f64]>::to_vec)
         .into_iter()
-        .chain((0..=NUMERIC_RESTARTS).map(|k| numeric_seed(chain, k)));
+        .chain(numeric_seeds(chain).take(NUMERIC_RESTARTS + 1));
     let mut first_error = None;
     for seed in seeds {
         match dh_kin::solve_numeric(chain, goal, &seed, &NUMERIC_OPTIONS) {

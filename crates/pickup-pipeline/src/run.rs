@@ -1170,7 +1170,8 @@ pub const ROUTE_COMPARISON_SEEDS: u64 = 2;
 /// seeds) that verifies and is faster, the fastest of them; `None` otherwise. (A motion
 /// that fell back to `smooth` counts with its own total, on either side.) The optimiser
 /// is local: the tool-space planners' paths and the joint-space search's can lead it round
-/// the obstacle on different sides.
+/// the obstacle on different sides. `candidates`: the plan's end configurations, whose bound
+/// rules a route comparison out.
 fn faster_held_route(
     (scenario, robot, spec, model): (
         &Scenario,
@@ -1178,6 +1179,7 @@ fn faster_held_route(
         &crate::scenario::RobotSpec,
         &ArmModel<'_>,
     ),
+    candidates: &EndCandidates<'_>,
     tolerance: f64,
     verticals: Verticals,
     outcome: &Outcome,
@@ -1194,7 +1196,7 @@ fn faster_held_route(
     let total = outcome.timing.total();
     // The least bound over the end configurations any route may take (the outcome's own
     // among them), so that a route ending on another branch is not ruled out by this one's.
-    let ends = joint_route_ends(&EndCandidates::new(scenario, robot), model);
+    let ends = joint_route_ends(candidates, model);
     let (starts, goals) = &ends;
     let (first, last) = (outcome.joints.first()?, outcome.joints.last()?);
     let bound = std::iter::once((first, last))
@@ -1778,7 +1780,14 @@ fn plan_with(
     let conclude = |a: Attempt, used: PlannerUsed| -> Outcome {
         let outcome = finish(a, used);
         let context = (scenario, &robot, spec, &model);
-        match faster_held_route(context, tolerance, verticals, &outcome, &clock_fired) {
+        match faster_held_route(
+            context,
+            &candidates,
+            tolerance,
+            verticals,
+            &outcome,
+            &clock_fired,
+        ) {
             Some(b) => Outcome {
                 replaced: Some(ReplacedRoute {
                     planner_used: used,

@@ -80,6 +80,15 @@ impl Limits {
             .is_none_or(|(lo, hi)| q >= lo - RANGE_TOLERANCE && q <= hi + RANGE_TOLERANCE)
     }
 
+    /// Whether the piece `q` of this joint stays in the position range ([`Limits::contains`]
+    /// of its exact position extrema); always, without a range (no extrema computed).
+    pub(crate) fn range_holds(&self, q: &crate::Quintic) -> bool {
+        self.position.is_none() || {
+            let e = q.position_extrema();
+            self.contains(e.min.value) && self.contains(e.max.value)
+        }
+    }
+
     /// Checks every limit is finite and strictly positive, and the position range finite
     /// and not reversed.
     ///

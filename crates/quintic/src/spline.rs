@@ -441,10 +441,10 @@ impl Spline {
     #[must_use]
     pub fn within_range(&self, limits: &[Limits]) -> bool {
         self.trajectory.segments().iter().all(|seg| {
-            seg.joints().iter().zip(limits).all(|(q, l)| {
-                let e = q.position_extrema();
-                l.contains(e.min.value) && l.contains(e.max.value)
-            })
+            seg.joints()
+                .iter()
+                .zip(limits)
+                .all(|(q, l)| l.range_holds(q))
         })
     }
 }
@@ -540,11 +540,8 @@ impl Iterate {
     fn within_range(&self, limits: &[Limits]) -> Result<bool, QuinticError> {
         for i in 0..self.h.len() {
             for (j, l) in limits.iter().enumerate() {
-                if l.position.is_some() {
-                    let e = self.quintic(i, j)?.position_extrema();
-                    if !(l.contains(e.min.value) && l.contains(e.max.value)) {
-                        return Ok(false);
-                    }
+                if l.position.is_some() && !l.range_holds(&self.quintic(i, j)?) {
+                    return Ok(false);
                 }
             }
         }

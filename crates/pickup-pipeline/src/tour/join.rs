@@ -52,7 +52,7 @@ fn rest_timing(from: usize, dof: usize, duration: f64) -> SegmentTiming {
 }
 
 /// The largest gap between two joint vectors, with its joint.
-fn gap(a: &[f64], b: &[f64]) -> (usize, f64) {
+pub(super) fn gap(a: &[f64], b: &[f64]) -> (usize, f64) {
     a.iter()
         .zip(b)
         .map(|(x, y)| (x - y).abs())

@@ -406,15 +406,7 @@ fn off_place(o: &Outcome, a: &Place, b: &Place) -> Option<String> {
     ];
     for (what, q, place) in ends {
         let q = q?;
-        let (joint, gap) = q
-            .iter()
-            .zip(place.iter())
-            .map(|(x, y)| (x - y).abs())
-            .enumerate()
-            .fold(
-                (0, 0.0_f64),
-                |best, (j, g)| if g > best.1 { (j, g) } else { best },
-            );
+        let (joint, gap) = join::gap(q, place);
         if gap > join::JOIN_TOLERANCE || q.len() != place.len() {
             return Some(format!(
                 "its motion {what} in another arm configuration than the place's (joint {} \
