@@ -613,9 +613,8 @@ struct Attempt {
 /// the quintic trajectory, verification, the executed path's deviation. With `strict` and
 /// via-point motion (which leaves the joint-space line), waypoints are also inserted in the
 /// segments whose sampled executed path strays, and the path is timed again, at most
-/// [`MAX_INSERTION_ROUNDS`] times. With `ranged`, a `smooth` motion also keeps the joints
-/// within their position ranges ([`Robot::motion_limits`]); without, the verification alone
-/// checks them.
+/// [`MAX_INSERTION_ROUNDS`] times. `pass` says what an earlier pass over the same path
+/// learned ([`Pass`]).
 #[allow(clippy::too_many_arguments)]
 fn execute(
     scenario: &Scenario,
@@ -625,7 +624,7 @@ fn execute(
     start: &IkStart,
     tolerance: f64,
     strict: bool,
-    ranged: bool,
+    pass: &Pass,
 ) -> Result<Attempt, PipelineError> {
     let mut path = planner_run.plan.path.clone();
     path.dedup_by(|a, b| (*a - *b).length() < PATH_POINT_MERGE);
@@ -638,7 +637,7 @@ fn execute(
         Ok((next, joints))
     };
     let timed = time_path_within(
-        scenario, robot, model, path, joints, tolerance, strict, ranged, &refine,
+        scenario, robot, model, path, joints, tolerance, strict, pass, &refine,
     )?;
     finish_attempt(scenario, robot, model, planner_run, timed)
 }
@@ -664,11 +663,35 @@ type Refine<'r> = dyn Fn(&[DVec3], &[Vec<f64>], &[bool]) -> Result<(Vec<DVec3>, 
 /// A timed path: its tool points, joints, timing and trajectory.
 type Timed = (Vec<DVec3>, Vec<Vec<f64>>, PathTiming, Trajectory);
 
+/// How [`time_path_within`] times a path: the first pass as the scenario asks, a later pass
+/// over the same path with what the first one learned.
+#[derive(Clone, Debug, Default)]
+struct Pass {
+    /// A `smooth` motion keeps the joints within their position ranges
+    /// ([`Robot::motion_limits`]); without, the verification alone checks them.
+    ranged: bool,
+    /// Why `optimal` did not apply to this path on an earlier pass: it is not tried again
+    /// (the optimiser is deterministic and its limits always hold the ranges), and the
+    /// timing carries the same reason.
+    optimal_failed: Option<MotionFallback>,
+}
+
+impl Pass {
+    /// The pass that keeps a `smooth` motion within the position ranges, after `first`
+    /// swung past one ([`swings_past_a_range`]).
+    fn within_ranges(first: &PathTiming) -> Pass {
+        Pass {
+            ranged: true,
+            optimal_failed: first.fallback.clone(),
+        }
+    }
+}
+
 /// Times the joints and builds the trajectory; with `strict` and via-point motion, refines the
 /// pieces whose sampled executed tool path strays beyond `tolerance` (m) and times again, at
 /// most [`MAX_INSERTION_ROUNDS`] times. An `optimal` motion ([`optimal_attempt`]) returns its
-/// own knots and their tool points; where it cannot apply, the path is timed as `smooth` and
-/// the timing carries the reason.
+/// own knots and their tool points; where it cannot apply (or did not on an earlier `pass`),
+/// the path is timed as `smooth` and the timing carries the reason.
 #[allow(clippy::too_many_arguments)]
 fn time_path_within(
     scenario: &Scenario,
@@ -678,13 +701,17 @@ fn time_path_within(
     joints: Vec<Vec<f64>>,
     tolerance: f64,
     strict: bool,
-    ranged: bool,
+    pass: &Pass,
     refine: &Refine<'_>,
 ) -> Result<Timed, PipelineError> {
     let mut timing_spec = scenario.timing.clone();
     let mut fallback = None;
     if timing_spec.motion == Motion::Optimal {
-        match optimal_attempt(scenario, robot, model, &joints) {
+        let reason = match &pass.optimal_failed {
+            Some(earlier) => Err(earlier.reason.clone()),
+            None => optimal_attempt(scenario, robot, model, &joints),
+        };
+        match reason {
             Ok((timing, trajectory, knots)) => {
                 return Ok((tool_points(robot, &knots)?, knots, timing, trajectory));
             }
@@ -697,7 +724,7 @@ fn time_path_within(
             }
         }
     }
-    let limits = if ranged {
+    let limits = if pass.ranged {
         robot.motion_limits()
     } else {
         robot.rate_limits()
@@ -886,7 +913,15 @@ fn execute_joints(
     let mut rounds = 0;
     loop {
         let timed = time_path_within(
-            scenario, robot, model, current.0, current.1, tolerance, true, false, &refine,
+            scenario,
+            robot,
+            model,
+            current.0,
+            current.1,
+            tolerance,
+            true,
+            &Pass::default(),
+            &refine,
         )?;
         let attempt = finish_attempt(scenario, robot, model, planner_run.clone(), timed)?;
         let ran = attempt.timing.ran(scenario.timing.motion);
@@ -1821,7 +1856,7 @@ fn plan_with(
                 start,
                 free,
                 false,
-                false,
+                &Pass::default(),
             );
             if let Ok(a) = attempt
                 && a.verified()
@@ -1852,25 +1887,24 @@ fn plan_with(
     let mut first: Option<Result<Attempt, PipelineError>> = None;
     // Whole-arm replanning helps only where the arm met something.
     let mut collided = false;
-    let mut past_range: Vec<&IkStart> = Vec::new();
-    let tool_path = |start: &IkStart, ranged: bool| {
+    let mut past_range: Vec<(&IkStart, Pass)> = Vec::new();
+    let tool_path = |start: &IkStart, pass: &Pass| {
         let strict = scenario.planner.path_tolerance.is_some();
         let run = planner_run.clone();
         execute(
-            scenario, &robot, &model, run, start, tolerance, strict, ranged,
+            scenario, &robot, &model, run, start, tolerance, strict, pass,
         )
     };
     for start in &starts {
-        match tool_path(start, false) {
+        match tool_path(start, &Pass::default()) {
             Ok(a) if a.verified() => {
                 return Ok(conclude(a, PlannerUsed::ToolPoint(scenario.planner.method)));
             }
             other => {
-                if other
-                    .as_ref()
-                    .is_ok_and(|a| swings_past_a_range(a, scenario.timing.motion))
+                if let Ok(a) = &other
+                    && swings_past_a_range(a, scenario.timing.motion)
                 {
-                    past_range.push(start);
+                    past_range.push((start, Pass::within_ranges(&a.timing)));
                 }
                 collided |= other
                     .as_ref()
@@ -1882,8 +1916,8 @@ fn plan_with(
     // No start verified, and some failed only by a `smooth` motion swinging past a joint's
     // position range: those starts again, the motion kept within the ranges (slower than
     // the unconstrained one, which is why the other starts go first).
-    for start in past_range {
-        if let Ok(a) = tool_path(start, true)
+    for (start, pass) in past_range {
+        if let Ok(a) = tool_path(start, &pass)
             && a.verified()
         {
             return Ok(conclude(a, PlannerUsed::ToolPoint(scenario.planner.method)));
@@ -1917,7 +1951,7 @@ fn plan_with(
                         &IkStart::Branch(Some(*branch)),
                         tol,
                         true,
-                        false,
+                        &Pass::default(),
                     );
                     match attempt {
                         Ok(a) if a.verified() => {

@@ -1,4 +1,5 @@
-//! The joint-space route's corner rounds ([`execute_joints`]), on scene 46 of
+//! The joint-space route's corner rounds ([`execute_joints`]) and the timing passes
+//! ([`Pass`]), on scene 46 of
 //! `benches/examples/chain_study.rs`: a UR5-shaped arm over the ground between two poles,
 //! whose tool path collides and whose joint-space path's `smooth` motion, rounding the
 //! path's corners, took an arm piece 0.6 mm into the first pole before the rounds. (The
@@ -17,53 +18,119 @@ link_radius = 0.03\n[task]\nstart = [-0.6191, 0.1290, 0.0500]\ngoal = [0.3134, 0
 [[obstacles]]\nshape = \"cylinder\"\ncenter = [0.0729, 0.4013, 0.2453]\nradius = 0.0201\nheight = 0.4906\n\
 [[obstacles]]\nshape = \"ground\"\n[timing]\nmotion = \"smooth\"\n[output]\nsample_rate = 200\n";
 
-/// The tool-free joint-space route of [`SCENE`] with `corner_rounds` rounds, and its
-/// configurations (the knots of the motion) timed as `execute_joints` first times them.
-fn joint_route(corner_rounds: usize) -> (Attempt, Attempt) {
-    let s = scenario::parse(SCENE, "chain-46.toml", "chain-46").expect("valid");
+/// Runs `f` on the scenario `text` (a variant of [`SCENE`]), its robot and its arm model.
+fn with_scene<R>(text: &str, f: impl FnOnce(&Scenario, &Robot, &ArmModel<'_>) -> R) -> R {
+    let s = scenario::parse(text, "chain-46.toml", "chain-46").expect("valid");
     let spec = s.robot.as_ref().expect("robot");
     let robot = Robot::from_spec(spec).expect("chain");
     let fields = obstacle_fields(&s.obstacles).expect("fields");
     let (keys, ground) = split_obstacles(&s.obstacles);
     let refs: Vec<&dyn DistanceField> = keys.iter().map(|&i| fields[i].as_ref()).collect();
     let model = arm_model(&s, &robot, &refs, keys, ground).expect("model");
-    let candidates = EndCandidates::new(&s, &robot);
-    let ends = joint_route_ends(&candidates, &model);
-    let tolerance = s.planner.path_tolerance_or_default();
-    let attempt = plan_joint_route(
-        &s,
-        &robot,
-        spec,
-        &model,
-        tolerance,
-        &ends,
-        false,
-        s.planner.rrt.seed,
-        &Cell::new(false),
-        corner_rounds,
-    )
-    .expect("plans")
-    .expect("a path");
-    // The first timing of `execute_joints`, before any round.
+    f(&s, &robot, &model)
+}
+
+/// Times the configurations `joints` as `execute_joints` does on its first round, on `pass`.
+fn time_configurations(
+    s: &Scenario,
+    robot: &Robot,
+    model: &ArmModel<'_>,
+    joints: &[Vec<f64>],
+    pass: &Pass,
+) -> Timed {
     let refine = |_: &[DVec3], joints: &[Vec<f64>], split: &[bool]| {
         let next = split_where(joints, split, |a, b| midpoint(a, b));
-        Ok((tool_points(&robot, &next)?, next))
+        Ok((tool_points(robot, &next)?, next))
     };
-    let path = tool_points(&robot, &attempt.joints).expect("fk");
-    let timed = time_path_within(
-        &s,
-        &robot,
-        &model,
+    let path = tool_points(robot, joints).expect("fk");
+    let tolerance = s.planner.path_tolerance_or_default();
+    time_path_within(
+        s,
+        robot,
+        model,
         path,
-        attempt.joints.clone(),
+        joints.to_vec(),
         tolerance,
         true,
-        false,
+        pass,
         &refine,
     )
-    .expect("times");
-    let as_they_are = finish_attempt(&s, &robot, &model, attempt.planner.clone(), timed);
-    (attempt, as_they_are.expect("verifies"))
+    .expect("times")
+}
+
+/// The tool-free joint-space route of [`SCENE`] with `corner_rounds` rounds, and its
+/// configurations (the knots of the motion) timed as `execute_joints` first times them.
+fn joint_route(corner_rounds: usize) -> (Attempt, Attempt) {
+    with_scene(SCENE, |s, robot, model| {
+        let spec = s.robot.as_ref().expect("robot");
+        let candidates = EndCandidates::new(s, robot);
+        let ends = joint_route_ends(&candidates, model);
+        let tolerance = s.planner.path_tolerance_or_default();
+        let attempt = plan_joint_route(
+            s,
+            robot,
+            spec,
+            model,
+            tolerance,
+            &ends,
+            false,
+            s.planner.rrt.seed,
+            &Cell::new(false),
+            corner_rounds,
+        )
+        .expect("plans")
+        .expect("a path");
+        // The first timing of `execute_joints`, before any round.
+        let timed = time_configurations(s, robot, model, &attempt.joints, &Pass::default());
+        let as_they_are = finish_attempt(s, robot, model, attempt.planner.clone(), timed);
+        (attempt, as_they_are.expect("verifies"))
+    })
+}
+
+#[test]
+fn a_later_pass_does_not_run_optimal_again_where_it_failed_and_keeps_its_reason() {
+    let (route, _) = joint_route(MAX_CORNER_ROUNDS);
+    // `optimal`, the tool free between the ends (a custom chain's held tool is no linear
+    // coupling of its joints).
+    let text = SCENE
+        .replace("motion = \"smooth\"", "motion = \"optimal\"")
+        .replace(
+            "goal = [0.3134, 0.4518, 0.0500]\n",
+            "goal = [0.3134, 0.4518, 0.0500]\ntool = { hold = false }\n",
+        );
+    assert!(text.contains("\"optimal\"") && text.contains("hold = false"));
+    with_scene(&text, |s, robot, model| {
+        // The first pass runs the optimiser, which applies to this route.
+        let (_, _, first, _) =
+            time_configurations(s, robot, model, &route.joints, &Pass::default());
+        assert_eq!(
+            first.ran(Motion::Optimal),
+            Motion::Optimal,
+            "{:?}",
+            first.fallback
+        );
+        assert!(first.fallback.is_none(), "{:?}", first.fallback);
+        // A later pass told that it failed times `smooth` without trying it, and says why
+        // in the earlier pass's words.
+        let earlier = MotionFallback {
+            motion: Motion::Smooth,
+            reason: "`optimal` found no certified motion (on an earlier pass); timed as `smooth`"
+                .to_string(),
+        };
+        let pass = Pass {
+            ranged: true,
+            optimal_failed: Some(earlier.clone()),
+        };
+        let (_, _, later, _) = time_configurations(s, robot, model, &route.joints, &pass);
+        assert_eq!(later.ran(Motion::Optimal), Motion::Smooth);
+        let reason = later
+            .fallback
+            .as_ref()
+            .map(|f| (f.motion, f.reason.as_str()));
+        assert_eq!(reason, Some((Motion::Smooth, earlier.reason.as_str())));
+        let (a, b) = (first.total(), later.total());
+        assert!(a < b, "optimal {a} s against smooth {b} s");
+    });
 }
 
 #[test]
