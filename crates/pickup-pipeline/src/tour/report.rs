@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::{Node, TourOutcome};
 use crate::plot::{Glyph, PALETTE, Panel, Series, Shape, render};
-use crate::report::{JsonUnits, JsonVerification, ReportError};
+use crate::report::{JsonMotionFallback, JsonUnits, JsonVerification, ReportError};
 
 /// Every file `pickup tour --out` writes (all or nothing, [`crate::output::write_set`]).
 pub const TOUR_FILES: &[&str] = &["report.json", "trajectory.csv", "tour.svg", "report.html"];
@@ -39,6 +39,13 @@ pub struct JsonLeg {
     /// Largest horizontal distance of the tool from the vertical line during the lift-off
     /// and the descent (length unit, [`super::vertical_deviation`]).
     pub vertical_deviation: f64,
+    /// The motion that ran (the scenario's `timing.motion` unless `motion_fallback` says
+    /// otherwise; null without motion).
+    pub motion: Option<String>,
+    /// Where the scenario's motion did not run on this leg: the motion it asked for and
+    /// why; absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motion_fallback: Option<JsonMotionFallback>,
     /// Its own verification (null without motion).
     pub verification: Option<JsonVerification>,
 }
@@ -86,7 +93,7 @@ pub struct JsonTour {
     pub dwell: f64,
     /// Approach height (length unit).
     pub approach_height: f64,
-    /// Timing motion of the legs.
+    /// The scenario's timing motion (each leg's `motion` names the one that ran).
     pub motion: String,
     /// The order: one list of file ball indices per trip.
     pub trips: Vec<Vec<usize>>,
@@ -172,22 +179,24 @@ pub fn json(o: &TourOutcome) -> JsonTour {
             .legs
             .iter()
             .zip(trips_of_legs(o))
-            .map(|(l, trip)| JsonLeg {
-                from: node_name(l.from),
-                to: node_name(l.to),
-                trip,
-                time: l.duration(),
-                path_points: l.outcome.as_ref().map_or(0, |x| x.path.len()),
-                whole_arm: l.outcome.as_ref().is_some_and(|x| x.whole_arm),
-                reversed: l.reversed,
-                vertical_deviation: l
-                    .outcome
-                    .as_ref()
-                    .map_or(0.0, |x| super::vertical_deviation(x) * k),
-                verification: l
-                    .outcome
-                    .as_ref()
-                    .map(|x| crate::report::json(x).verification),
+            .map(|(l, trip)| {
+                let own = l.outcome.as_ref().map(|x| crate::report::json(x));
+                JsonLeg {
+                    from: node_name(l.from),
+                    to: node_name(l.to),
+                    trip,
+                    time: l.duration(),
+                    path_points: l.outcome.as_ref().map_or(0, |x| x.path.len()),
+                    whole_arm: l.outcome.as_ref().is_some_and(|x| x.whole_arm),
+                    reversed: l.reversed,
+                    vertical_deviation: l
+                        .outcome
+                        .as_ref()
+                        .map_or(0.0, |x| super::vertical_deviation(x) * k),
+                    motion: own.as_ref().map(|j| j.motion.clone()),
+                    motion_fallback: own.as_ref().and_then(|j| j.motion_fallback.clone()),
+                    verification: own.map(|j| j.verification),
+                }
             })
             .collect(),
         skipped: o
@@ -248,7 +257,7 @@ pub fn text(o: &TourOutcome) -> String {
     let lu = &j.units.length;
     let _ = writeln!(
         t,
-        "{:<4} {:<10} {:<10} {:>9} {:>18}",
+        "{:<4} {:<10} {:<10} {:>9} {:>18}  motion",
         "leg",
         "from",
         "to",
@@ -258,9 +267,29 @@ pub fn text(o: &TourOutcome) -> String {
     for (i, l) in j.legs.iter().enumerate() {
         let _ = writeln!(
             t,
-            "{:<4} {:<10} {:<10} {:>9.3} {:>18.3}",
-            i, l.from, l.to, l.time, l.vertical_deviation
+            "{:<4} {:<10} {:<10} {:>9.3} {:>18.3}  {}",
+            i,
+            l.from,
+            l.to,
+            l.time,
+            l.vertical_deviation,
+            l.motion.as_deref().unwrap_or("-")
         );
+    }
+    // Each reason once, with the legs it applies to (a custom chain's held tool makes every
+    // leg fall back the same way).
+    let mut reasons: Vec<(&str, Vec<String>)> = Vec::new();
+    for (i, l) in j.legs.iter().enumerate() {
+        let Some(f) = &l.motion_fallback else {
+            continue;
+        };
+        match reasons.iter_mut().find(|(r, _)| *r == f.reason) {
+            Some((_, legs)) => legs.push(i.to_string()),
+            None => reasons.push((&f.reason, vec![i.to_string()])),
+        }
+    }
+    for (reason, legs) in reasons {
+        let _ = writeln!(t, "leg(s) {}: {reason}", legs.join(", "));
     }
     let _ = writeln!(
         t,

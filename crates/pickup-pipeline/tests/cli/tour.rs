@@ -137,6 +137,49 @@ fn a_six_joint_arms_legs_arrive_in_each_places_configuration() {
     assert_verified_picking_all(&report, 5);
 }
 
+/// The same field asking for `optimal`, which cannot hold a custom chain's tool: every leg
+/// runs `smooth` and says why, in `report.json` and once in the text (the tour's own
+/// `motion` is the one asked for; the legs name the one that ran).
+#[test]
+fn a_tours_legs_name_the_motion_that_ran_and_why() {
+    let text = include_str!("../../../../scenarios/tour/six-joint-field.toml");
+    assert!(!text.contains("[timing]"));
+    let file = scenario_file(
+        "tour-six-joint-optimal",
+        &format!("{text}\n[timing]\nmotion = \"optimal\"\n"),
+    );
+    let out = temp_dir("tour-six-joint-optimal-out");
+    let r = pickup(&["tour", &file, "--out", out.to_str().expect("utf-8")]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).expect("report"))
+            .expect("json");
+    assert_eq!(report["motion"], "optimal");
+    let legs = report["legs"].as_array().expect("legs");
+    let mut moving = Vec::new();
+    for (i, leg) in legs.iter().enumerate() {
+        if f(&leg["time"]) == 0.0 {
+            assert!(leg["motion"].is_null(), "leg {i}: {leg}");
+            continue;
+        }
+        moving.push(i.to_string());
+        assert_eq!(leg["motion"], "smooth", "leg {i}");
+        let fallback = &leg["motion_fallback"];
+        assert_eq!(fallback["asked"], "optimal", "leg {i}");
+        let reason = fallback["reason"].as_str().expect("reason");
+        assert!(reason.contains("hold = false"), "leg {i}: {reason}");
+    }
+    assert!(moving.len() >= 5, "{moving:?}");
+    let line = format!("leg(s) {}: `optimal` does not apply", moving.join(", "));
+    assert_eq!(
+        r.stdout.matches("does not apply").count(),
+        1,
+        "{}",
+        r.stdout
+    );
+    assert!(r.stdout.contains(&line), "{}", r.stdout);
+}
+
 /// Every order of `n` balls split into trips of at most `capacity`, the least total on
 /// `times` (brute force, independent of pick-tour).
 fn brute_force(n: usize, capacity: usize, dwell: f64, times: &BTreeMap<(Node, Node), f64>) -> f64 {
