@@ -4,7 +4,8 @@
 //!
 //! `cargo run --release -p pickup-benches --example chain_study [-- SCENES]` (default 60;
 //! `STUDY_VERBOSE=1` prints every scene, `STUDY_TOML=K` prints scene K's file only,
-//! `STUDY_LIMIT=L` gives every joint the position limits ±L deg instead of ±180 deg).
+//! `STUDY_LIMIT=L` gives every joint the position limits ±L deg instead of ±180 deg,
+//! `STUDY_MOTION=M` sets `timing.motion` instead of the default `optimal`).
 //!
 //! Each scene: the arm (standard D-H, 3 cm links, Table 1-like limits) over the ground, the
 //! tool pointing down at start and goal 5 cm above the ground, 30 to 70 cm from the base
@@ -84,7 +85,11 @@ fn scene(k: u64) -> String {
             );
         }
     }
-    text + "[[obstacles]]\nshape = \"ground\"\n[output]\nsample_rate = 200\n"
+    text += "[[obstacles]]\nshape = \"ground\"\n[output]\nsample_rate = 200\n";
+    if let Ok(m) = std::env::var("STUDY_MOTION") {
+        text += &format!("[timing]\nmotion = \"{m}\"\n");
+    }
+    text
 }
 
 fn main() {

@@ -300,6 +300,10 @@ pub struct JsonSegment {
     pub ga_joint_times: Vec<f64>,
     /// Oracle calls on this segment, GA and refinement (0 for the exact method).
     pub oracle_calls: u64,
+    /// Via motion with a GA method: the GA's duration did not run, the segment lasts its
+    /// exact duration ([`crate::timing::SegmentTiming::ga_missed`]); absent otherwise.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub ga_missed: bool,
 }
 
 /// The knots of a spline motion, read from the trajectory itself.
@@ -565,6 +569,7 @@ pub fn json(o: &Outcome) -> JsonReport {
                 exact_duration: time(seg.exact_duration),
                 ga_joint_times: seg.ga.iter().map(|g| time(g.ga_duration)).collect(),
                 oracle_calls: seg.ga.iter().map(|g| g.oracle_calls + g.refine_calls).sum(),
+                ga_missed: seg.ga_missed,
             })
             .collect(),
         total_time: time(total),

@@ -400,6 +400,29 @@ pub fn baseline_line(o: &Outcome) -> String {
     }
 }
 
+/// Via-point motion timed by a GA: the segments whose GA duration did not run
+/// ([`crate::timing::SegmentTiming::ga_missed`]), and why; `None` where every one ran.
+fn ga_missed_line(o: &Outcome) -> Option<String> {
+    let missed = o.timing.ga_missed();
+    if missed.is_empty() {
+        return None;
+    }
+    let encoding = &o.scenario.timing.ga.encoding;
+    let labels: Vec<String> = missed.iter().map(|&i| segment_label(i)).collect();
+    Some(format!(
+        "via: the GA's duration did not run on {} of {} segment(s) ({}): it lay past durations \
+         that break the via velocities (found for the exact durations, whose window of feasible \
+         durations can be narrower than the GA's {} grid step), or it found none in [{}, {}] s; \
+         those segments last their exact durations",
+        missed.len(),
+        o.timing.segments.len(),
+        labels.join(", "),
+        display::time(encoding.step()),
+        display::time_value(encoding.t0),
+        display::time_value(encoding.tf),
+    ))
+}
+
 /// The verdict: passed or not, with the timing, limit, clearance and violation lines.
 #[must_use]
 pub fn verdict(o: &Outcome) -> Verdict {
@@ -419,6 +442,9 @@ pub fn verdict(o: &Outcome) -> Verdict {
     ];
     // Where the asked motion did not run, the console says why.
     lines.splice(1..1, o.timing.fallback.iter().map(|f| f.reason.clone()));
+    if let Some(line) = ga_missed_line(o) {
+        lines.insert(1, line);
+    }
     match (v.tool, v.links) {
         (Some(t), Some(l)) => lines.push(format!(
             "tool clearance min {} (certified >= {}); arm clearance min {} (certified >= {})",

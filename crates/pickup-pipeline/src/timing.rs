@@ -29,6 +29,20 @@ pub struct SegmentOracle {
 }
 
 impl SegmentOracle {
+    /// Whether the segment is feasible at `from` and `to` (s) and at every value of
+    /// `encoding`'s grid between them: the two lie in one window of feasible durations.
+    /// At most `2^bits + 2` oracle calls.
+    #[must_use]
+    pub fn feasible_between(&self, from: f64, to: f64, encoding: &cosine_ga::Encoding) -> bool {
+        let (lo, hi) = (from.min(to), from.max(to));
+        let ok = |h: f64| self.limit_ratio(h) <= 1.0 + LIMIT_SLACK;
+        if !(ok(lo) && ok(hi)) {
+            return false;
+        }
+        let (first, last) = (encoding.ceil_integer(lo), encoding.ceil_integer(hi));
+        (first..last).all(|n| ok(encoding.decode(n)))
+    }
+
     /// The largest limit ratio over the joints for a segment lasting `h` seconds.
     #[must_use]
     pub fn limit_ratio(&self, h: f64) -> f64 {
@@ -140,6 +154,16 @@ pub struct SegmentTiming {
     pub exact_duration: f64,
     /// GA runs: one per joint (rest-to-rest), one per segment (via), none (exact).
     pub ga: Vec<GaRun>,
+    /// Via-point motion with a GA method: the GA's duration did not run, and the segment
+    /// lasts its exact duration. The via velocities are found for the exact durations, and
+    /// a longer duration can break them: the quintic's dip between boundary velocities that
+    /// stay fixed can exceed the acceleration limit over a band of durations, so the
+    /// segment is feasible in a window from its exact duration (which can be narrower than
+    /// the GA's grid step) and again only beyond the band. Set where the GA's duration is
+    /// past such a band (some grid value between the exact duration and it is infeasible,
+    /// [`SegmentOracle::feasible_between`]) or where the GA found no feasible duration in
+    /// its range.
+    pub ga_missed: bool,
 }
 
 /// Timing of a whole path.
@@ -170,6 +194,17 @@ pub struct MotionFallback {
 }
 
 impl PathTiming {
+    /// The segments (0-based) whose GA duration did not run ([`SegmentTiming::ga_missed`]).
+    #[must_use]
+    pub fn ga_missed(&self) -> Vec<usize> {
+        let missed = self
+            .segments
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.ga_missed);
+        missed.map(|(i, _)| i).collect()
+    }
+
     /// The common durations (s), one per segment.
     #[must_use]
     pub fn durations(&self) -> Vec<f64> {
@@ -363,6 +398,7 @@ fn time_segment(
     let exact_duration = exact_common(&oracles)?;
     let rest = oracles.iter().all(|o| at_rest(&o.from) && at_rest(&o.to));
     let mut ga = Vec::new();
+    let mut ga_missed = false;
     let (joint_times, duration) = match (spec.method, rest) {
         (TimingMethod::Exact, _) => (exact_joint_times.clone(), exact_duration),
         (_, true) => {
@@ -377,11 +413,28 @@ fn time_segment(
             (times, duration)
         }
         (_, false) => {
-            // Via-point motion: one GA on the whole segment.
+            // Via-point motion: one GA on the whole segment; its duration runs where it lies
+            // in the window of the exact duration the via velocities were found for
+            // (`SegmentTiming::ga_missed`).
             let segment = SegmentOracle { joints: oracles };
-            let (h, run) = run_ga(spec, &segment, index, None, exact_duration)?;
-            ga.push(run);
-            (exact_joint_times.clone(), h)
+            let encoding = ga_config(spec, index, usize::MAX).encoding;
+            let duration = match run_ga(spec, &segment, index, None, exact_duration) {
+                Ok((h, run)) => {
+                    ga.push(run);
+                    if segment.feasible_between(exact_duration, h, &encoding) {
+                        h
+                    } else {
+                        ga_missed = true;
+                        exact_duration
+                    }
+                }
+                Err(TimingError::NoFeasibleDuration { .. }) => {
+                    ga_missed = true;
+                    exact_duration
+                }
+                Err(e) => return Err(e),
+            };
+            (exact_joint_times.clone(), duration)
         }
     };
     if duration.is_nan() || duration <= 0.0 {
@@ -395,6 +448,7 @@ fn time_segment(
         exact_joint_times,
         exact_duration,
         ga,
+        ga_missed,
     })
 }
 
@@ -614,6 +668,63 @@ mod tests {
             }
             Verdict::Feasible => panic!("h/2 cannot be feasible"),
         }
+    }
+
+    /// One joint moving 9 mrad at 0.9 rad/s through both ends (1 rad/s, 1.5 rad/s²): a
+    /// constant velocity for 10 ms, and any other duration makes the quintic dip between
+    /// the fixed boundary velocities, past the acceleration limit until the dip is slow
+    /// (about 3.5 s).
+    fn via_like() -> SegmentOracle {
+        SegmentOracle {
+            joints: vec![JointOracle {
+                from: State::new(0.0, 0.9, 0.0),
+                to: State::new(0.009, 0.9, 0.0),
+                limits: Limits::new(1.0, 1.5).expect("limits"),
+            }],
+        }
+    }
+
+    #[test]
+    fn feasible_between_sees_the_band_that_breaks_fixed_boundary_velocities() {
+        let enc = cosine_ga::Encoding::paper();
+        let o = via_like();
+        let ok = |h: f64| o.limit_ratio(h) <= 1.0 + LIMIT_SLACK;
+        // The premise: feasible at 10 ms and at the top of the range, not one grid step
+        // (9.8 ms) after 10 ms.
+        assert!(ok(0.01) && ok(enc.tf) && !ok(0.01 + enc.step()));
+        assert!(o.feasible_between(0.01, 0.01, &enc));
+        assert!(!o.feasible_between(0.01, enc.tf, &enc));
+        assert!(!o.feasible_between(enc.tf, 0.01, &enc));
+        // A monotone (rest-to-rest) segment: one window from its optimum up.
+        let rest = SegmentOracle {
+            joints: vec![oracle(0.8)],
+        };
+        let h = quintic::rest_to_rest::min_duration(0.8, &rest.joints[0].limits).expect("h");
+        assert!(rest.feasible_between(h * (1.0 + 1e-12), enc.tf, &enc));
+        assert!(!rest.feasible_between(0.9 * h, enc.tf, &enc));
+    }
+
+    #[test]
+    fn a_via_segment_whose_ga_duration_lies_past_the_band_lasts_its_exact_duration() {
+        let text = include_str!("../../../scenarios/paper/general-obstacle.toml");
+        let s = crate::scenario::parse(text, "general-obstacle.toml", "general").expect("valid");
+        let spec = TimingSpec {
+            motion: Motion::Via,
+            ..s.timing.clone()
+        };
+        assert_eq!(spec.method, TimingMethod::CosineGa);
+        let o = &via_like().joints[0];
+        let seg = time_segment(&spec, 0, &[o.from], &[o.to], &[o.limits]).expect("timed");
+        assert!(seg.ga_missed, "{seg:?}");
+        assert_eq!(seg.duration.to_bits(), seg.exact_duration.to_bits());
+        assert!(
+            (seg.exact_duration - 0.01).abs() < 1e-3,
+            "{}",
+            seg.exact_duration
+        );
+        // The GA ran, and found a duration past the band.
+        assert_eq!(seg.ga.len(), 1);
+        assert!(seg.ga[0].ga_duration > 0.1, "{:?}", seg.ga[0]);
     }
 
     #[test]

@@ -48,6 +48,7 @@ fn rest_timing(from: usize, dof: usize, duration: f64) -> SegmentTiming {
         exact_joint_times: vec![duration; dof],
         exact_duration: duration,
         ga: Vec::new(),
+        ga_missed: false,
     }
 }
 

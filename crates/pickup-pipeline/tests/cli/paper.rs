@@ -289,6 +289,48 @@ fn via_motion_is_faster_and_still_verified() {
     assert!(tv < tr, "via {tv} s should beat rest-to-rest {tr} s");
 }
 
+/// Via motion on a UR5-shaped chain (scene 1 of `benches/examples/chain_study.rs`): its
+/// heuristic velocities, found for the exact durations, are feasible on some segments only
+/// in a window narrower than the GA's grid step, and again only seconds later; the GA found
+/// the later durations and the motion took 24.6 s where its exact durations take 3.01 s.
+/// Those segments now last their exact durations, and the console and report say which.
+#[test]
+fn via_segments_whose_ga_duration_breaks_the_via_velocities_last_their_exact_durations() {
+    let text = format!(
+        "name = \"chain-01\"\n[units]\nlength = \"m\"\nangle = \"deg\"\n{}[task]\n\
+         start = [0.0641, 0.4465, 0.0500]\ngoal = [-0.3244, 0.2000, 0.0500]\n\
+         [[obstacles]]\nshape = \"ground\"\n[timing]\nmotion = \"via\"\n",
+        test_support::UR5_SHAPED_ROBOT
+    );
+    let file = scenario_file("via-chain", &text);
+    let run = pickup(&["plan", &file, "--json"]);
+    assert_eq!(run.code, 0, "{}", run.stderr);
+    let json = run.json();
+    assert_eq!(json["verification"]["verified"], true);
+    assert_eq!(json["timing_method"], "cosine-ga");
+    let segments = json["segments"].as_array().expect("segments");
+    let missed = segments.iter().filter(|s| s["ga_missed"] == true).count();
+    assert!(missed > 0, "no segment missed its window");
+    // Every segment within a GA grid step (5 s / 511) of its exact duration, none below.
+    let step = 5.0 / 511.0;
+    for (i, seg) in segments.iter().enumerate() {
+        let (d, e) = (f(&seg["duration"]), f(&seg["exact_duration"]));
+        assert!(
+            d >= e - 1e-9 && d <= e + step,
+            "segment {i}: {d} s against exact {e} s"
+        );
+        if seg["ga_missed"] == true {
+            assert_eq!(d.to_bits(), e.to_bits(), "segment {i}: {d} s against {e} s");
+        }
+    }
+    let text = pickup(&["plan", &file]);
+    let line = format!(
+        "via: the GA's duration did not run on {missed} of {} segment(s)",
+        segments.len()
+    );
+    assert!(text.stdout.contains(&line), "{}", text.stdout);
+}
+
 #[test]
 fn local_minimum_honest_and_table9_variant() {
     let honest = pickup(&["plan", "scenarios/paper/local-minimum.toml", "--json"]);
