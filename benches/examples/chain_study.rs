@@ -5,7 +5,8 @@
 //! `cargo run --release -p pickup-benches --example chain_study [-- SCENES]` (default 60;
 //! `STUDY_VERBOSE=1` prints every scene, `STUDY_TOML=K` prints scene K's file only,
 //! `STUDY_LIMIT=L` gives every joint the position limits ±L deg instead of ±180 deg,
-//! `STUDY_MOTION=M` sets `timing.motion` instead of the default `optimal`).
+//! `STUDY_MOTION=M` sets `timing.motion` instead of the default `optimal`, `STUDY_JERK=J`
+//! gives every joint the jerk limit J deg/s³).
 //!
 //! Each scene: the arm (standard D-H, 3 cm links, Table 1-like limits) over the ground, the
 //! tool pointing down at start and goal 5 cm above the ground, 30 to 70 cm from the base
@@ -49,10 +50,13 @@ fn scene(k: u64) -> String {
         }
         b = end(&mut rng);
     }
-    let arm = match std::env::var("STUDY_LIMIT") {
+    let mut arm = match std::env::var("STUDY_LIMIT") {
         Ok(l) => ARM.replace("{ alpha", &format!("{{ min = -{l}, max = {l}, alpha")),
         Err(_) => ARM.to_string(),
     };
+    if let Ok(j) = std::env::var("STUDY_JERK") {
+        arm += &format!("max_jerk = [{j}, {j}, {j}, {j}, {j}, {j}]\n");
+    }
     let mut text = format!(
         "name = \"chain-{k:02}\"\n[units]\nlength = \"m\"\nangle = \"deg\"\n{arm}[task]\n\
          start = [{:.4}, {:.4}, {:.4}]\ngoal = [{:.4}, {:.4}, {:.4}]\n",

@@ -626,9 +626,49 @@ fn execute(
     strict: bool,
     pass: &Pass,
 ) -> Result<Attempt, PipelineError> {
+    let densified = densify_plan(scenario, robot, &planner_run, start, tolerance)?;
+    execute_densified(
+        scenario,
+        robot,
+        model,
+        planner_run,
+        start,
+        densified,
+        (tolerance, strict),
+        pass,
+    )
+}
+
+/// A densified tool path (m) and its joints (rad), one configuration per point.
+type Densified = (Vec<DVec3>, Vec<Vec<f64>>);
+
+/// The first half of [`execute`]: the planned tool path without repeated points, densified
+/// for `tolerance` (m) on `start` ([`densify`]), and its joints.
+fn densify_plan(
+    scenario: &Scenario,
+    robot: &Robot,
+    planner_run: &PlannerRun,
+    start: &IkStart,
+    tolerance: f64,
+) -> Result<Densified, PipelineError> {
     let mut path = planner_run.plan.path.clone();
     path.dedup_by(|a, b| (*a - *b).length() < PATH_POINT_MERGE);
-    let (path, joints) = densify(scenario, &planner_run, robot, start, path, tolerance)?;
+    densify(scenario, planner_run, robot, start, path, tolerance)
+}
+
+/// The second half of [`execute`]: timing, trajectory and verification of a densified
+/// path (`tolerance` in m and `strict` as there).
+#[allow(clippy::too_many_arguments)]
+fn execute_densified(
+    scenario: &Scenario,
+    robot: &Robot,
+    model: &ArmModel<'_>,
+    planner_run: PlannerRun,
+    start: &IkStart,
+    (path, joints): Densified,
+    (tolerance, strict): (f64, bool),
+    pass: &Pass,
+) -> Result<Attempt, PipelineError> {
     let refine = |path: &[DVec3], _: &[Vec<f64>], split: &[bool]| {
         let next = split_where(path, split, |a, b| a.lerp(*b, 0.5));
         let joints = robot
@@ -865,6 +905,27 @@ impl Attempt {
     fn verified(&self) -> bool {
         self.verification.within_limits() && self.verification.collision_free()
     }
+}
+
+/// Whether every motion through the configurations `joints` (rad) meets something: the
+/// scenario's motion passes through its waypoints (every motion but `optimal`, which moves
+/// its knots), and an interior one puts the arm below its required clearance (obstacles,
+/// the ground, itself: [`ArmClearance`], the verification's own reading). The ends are left
+/// to the end-pose checks (a tour leg's tool may touch the ground there). Timing such a path
+/// would only confirm the collision.
+fn passes_through_a_collision(
+    scenario: &Scenario,
+    model: &ArmModel<'_>,
+    joints: &[Vec<f64>],
+) -> bool {
+    use quintic::ConfigConstraint;
+    if scenario.timing.motion == Motion::Optimal || joints.len() < 3 {
+        return false;
+    }
+    let clearance = ArmClearance::new(model);
+    joints[1..joints.len() - 1]
+        .iter()
+        .any(|q| clearance.clearance(q) < 0.0)
 }
 
 /// Whether `a` failed verification only because a joint left its position range, in a
@@ -1888,6 +1949,21 @@ fn plan_with(
     // Whole-arm replanning helps only where the arm met something.
     let mut collided = false;
     let mut past_range: Vec<(&IkStart, Pass)> = Vec::new();
+    // The first start, when its path must collide: timed only to report the failure.
+    let mut first_doomed: Option<(&IkStart, Densified)> = None;
+    let execute_tool_path = |start: &IkStart, densified| {
+        let strict = scenario.planner.path_tolerance.is_some();
+        execute_densified(
+            scenario,
+            &robot,
+            &model,
+            planner_run.clone(),
+            start,
+            densified,
+            (tolerance, strict),
+            &Pass::default(),
+        )
+    };
     let tool_path = |start: &IkStart, pass: &Pass| {
         let strict = scenario.planner.path_tolerance.is_some();
         let run = planner_run.clone();
@@ -1896,7 +1972,19 @@ fn plan_with(
         )
     };
     for start in &starts {
-        match tool_path(start, &Pass::default()) {
+        let densified = densify_plan(scenario, &robot, &planner_run, start, tolerance);
+        // A start whose path must collide is not timed; the first start's is, should the
+        // plan fail and report it.
+        if let Ok((_, joints)) = &densified
+            && passes_through_a_collision(scenario, &model, joints)
+        {
+            collided = true;
+            if first.is_none() && first_doomed.is_none() {
+                first_doomed = densified.ok().map(|d| (start, d));
+            }
+            continue;
+        }
+        match densified.and_then(|d| execute_tool_path(start, d)) {
             Ok(a) if a.verified() => {
                 return Ok(conclude(a, PlannerUsed::ToolPoint(scenario.planner.method)));
             }
@@ -1909,7 +1997,9 @@ fn plan_with(
                 collided |= other
                     .as_ref()
                     .is_ok_and(|a| !a.verification.collision_free());
-                first.get_or_insert(other);
+                if first_doomed.is_none() {
+                    first.get_or_insert(other);
+                }
             }
         }
     }
@@ -2006,6 +2096,11 @@ fn plan_with(
                 return Ok(finish(a, used));
             }
         }
+    }
+    // The first start's failure is the one to report (a later start's failure, recorded
+    // while the first was not timed, gives way to it).
+    if let Some((start, densified)) = first_doomed {
+        first = Some(execute_tool_path(start, densified));
     }
     match first {
         Some(result) => result.map(|a| finish(a, PlannerUsed::ToolPoint(scenario.planner.method))),

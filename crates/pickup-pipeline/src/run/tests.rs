@@ -18,8 +18,12 @@ link_radius = 0.03\n[task]\nstart = [-0.6191, 0.1290, 0.0500]\ngoal = [0.3134, 0
 [[obstacles]]\nshape = \"cylinder\"\ncenter = [0.0729, 0.4013, 0.2453]\nradius = 0.0201\nheight = 0.4906\n\
 [[obstacles]]\nshape = \"ground\"\n[timing]\nmotion = \"smooth\"\n[output]\nsample_rate = 200\n";
 
-/// Runs `f` on the scenario `text` (a variant of [`SCENE`]), its robot and its arm model.
-fn with_scene<R>(text: &str, f: impl FnOnce(&Scenario, &Robot, &ArmModel<'_>) -> R) -> R {
+/// Runs `f` on the scenario `text` (a variant of [`SCENE`]), its robot, its arm model and
+/// its planner's distance fields.
+fn with_scene<R>(
+    text: &str,
+    f: impl FnOnce(&Scenario, &Robot, &ArmModel<'_>, &[&dyn DistanceField]) -> R,
+) -> R {
     let s = scenario::parse(text, "chain-46.toml", "chain-46").expect("valid");
     let spec = s.robot.as_ref().expect("robot");
     let robot = Robot::from_spec(spec).expect("chain");
@@ -27,7 +31,7 @@ fn with_scene<R>(text: &str, f: impl FnOnce(&Scenario, &Robot, &ArmModel<'_>) ->
     let (keys, ground) = split_obstacles(&s.obstacles);
     let refs: Vec<&dyn DistanceField> = keys.iter().map(|&i| fields[i].as_ref()).collect();
     let model = arm_model(&s, &robot, &refs, keys, ground).expect("model");
-    f(&s, &robot, &model)
+    f(&s, &robot, &model, &refs)
 }
 
 /// Times the configurations `joints` as `execute_joints` does on its first round, on `pass`.
@@ -61,7 +65,7 @@ fn time_configurations(
 /// The tool-free joint-space route of [`SCENE`] with `corner_rounds` rounds, and its
 /// configurations (the knots of the motion) timed as `execute_joints` first times them.
 fn joint_route(corner_rounds: usize) -> (Attempt, Attempt) {
-    with_scene(SCENE, |s, robot, model| {
+    with_scene(SCENE, |s, robot, model, _| {
         let spec = s.robot.as_ref().expect("robot");
         let candidates = EndCandidates::new(s, robot);
         let ends = joint_route_ends(&candidates, model);
@@ -99,7 +103,7 @@ fn a_later_pass_does_not_run_optimal_again_where_it_failed_and_keeps_its_reason(
             "goal = [0.3134, 0.4518, 0.0500]\ntool = { hold = false }\n",
         );
     assert!(text.contains("\"optimal\"") && text.contains("hold = false"));
-    with_scene(&text, |s, robot, model| {
+    with_scene(&text, |s, robot, model, _| {
         // The first pass runs the optimiser, which applies to this route.
         let (_, _, first, _) =
             time_configurations(s, robot, model, &route.joints, &Pass::default());
@@ -180,4 +184,53 @@ fn a_smooth_motion_that_cuts_a_corner_is_split_until_clear_or_timed_rest_to_rest
     assert!(split.joints.len() > rest.joints.len());
     let (a, b) = (split.timing.total(), rest.timing.total());
     assert!(a < b, "smooth {a} s against rest-to-rest {b} s");
+}
+
+#[test]
+fn a_tool_path_through_a_colliding_configuration_is_not_timed_and_would_have_collided() {
+    with_scene(SCENE, |s, robot, model, refs| {
+        let run = run_planner_among(s, s.planner.method, refs).expect("plans");
+        assert!(run.plan.status.is_reached());
+        let candidates = EndCandidates::new(s, robot);
+        let ends = joint_route_ends(&candidates, model);
+        let starts = ik_starts(&branches(s, robot), Some(&ends));
+        let tolerance = s.planner.path_tolerance_or_default();
+        let mut skipped = 0;
+        for start in &starts {
+            let Ok((path, joints)) = densify_plan(s, robot, &run, start, tolerance) else {
+                continue;
+            };
+            if !passes_through_a_collision(s, model, &joints) {
+                continue;
+            }
+            skipped += 1;
+            // The judgement, re-checked by the verification of the motion it spares: timed
+            // as the scenario asks, the path meets something.
+            let timed = execute_densified(
+                s,
+                robot,
+                model,
+                run.clone(),
+                start,
+                (path, joints.clone()),
+                (tolerance, false),
+                &Pass::default(),
+            )
+            .expect("times");
+            assert!(
+                !timed.verification.collision_free(),
+                "a skipped start verified: {:?}",
+                timed.verification
+            );
+            // `optimal` moves its knots: the same configurations are not judged for it.
+            let mut free = s.clone();
+            free.timing.motion = Motion::Optimal;
+            assert!(!passes_through_a_collision(&free, model, &joints));
+            // Nor are the ends alone (a tour leg's tool may touch the ground there).
+            let ends = [joints[0].clone(), joints[joints.len() - 1].clone()];
+            assert!(!passes_through_a_collision(s, model, &ends));
+        }
+        // The premise: this scene's tool path collides from some start.
+        assert!(skipped > 0, "no start of {} was skipped", starts.len());
+    });
 }
