@@ -2033,16 +2033,26 @@ fn plan_with(
                 }
                 let run = verticals.wrap(scenario, run);
                 for tol in [tolerance, tolerance / ARM_RETRY_TOLERANCE_DIVISOR] {
-                    let attempt = execute(
-                        scenario,
-                        &robot,
-                        &model,
-                        run.clone(),
-                        &IkStart::Branch(Some(*branch)),
-                        tol,
-                        true,
-                        &Pass::default(),
-                    );
+                    let start = IkStart::Branch(Some(*branch));
+                    let densified = densify_plan(scenario, &robot, &run, &start, tol);
+                    // A path that must collide is not timed (the finer tolerance may clear).
+                    if let Ok((_, joints)) = &densified
+                        && passes_through_a_collision(scenario, &model, joints)
+                    {
+                        continue;
+                    }
+                    let attempt = densified.and_then(|d| {
+                        execute_densified(
+                            scenario,
+                            &robot,
+                            &model,
+                            run.clone(),
+                            &start,
+                            d,
+                            (tol, true),
+                            &Pass::default(),
+                        )
+                    });
                     match attempt {
                         Ok(a) if a.verified() => {
                             return Ok(conclude(a, PlannerUsed::ToolSpaceArm(method)));
