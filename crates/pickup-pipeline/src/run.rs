@@ -707,7 +707,7 @@ type Timed = (Vec<DVec3>, Vec<Vec<f64>>, PathTiming, Trajectory);
 /// over the same path with what the first one learned.
 #[derive(Clone, Debug, Default)]
 struct Pass {
-    /// A `smooth` motion keeps the joints within their position ranges
+    /// A `smooth` or `via` motion keeps the joints within their position ranges
     /// ([`Robot::motion_limits`]); without, the verification alone checks them.
     ranged: bool,
     /// Why `optimal` did not apply to this path on an earlier pass: it is not tried again
@@ -717,7 +717,7 @@ struct Pass {
 }
 
 impl Pass {
-    /// The pass that keeps a `smooth` motion within the position ranges, after `first`
+    /// The pass that keeps a `smooth` or `via` motion within the position ranges, after `first`
     /// swung past one ([`swings_past_a_range`]).
     fn within_ranges(first: &PathTiming) -> Pass {
         Pass {
@@ -929,11 +929,11 @@ fn passes_through_a_collision(
 }
 
 /// Whether `a` failed verification only because a joint left its position range, in a
-/// `smooth` motion (`asked`: the scenario's motion; a range can constrain `smooth`, while
-/// rest-to-rest pieces are monotone and `optimal` returns only verified motions).
+/// `smooth` or `via` motion (`asked`: the scenario's motion; a range can constrain those,
+/// while rest-to-rest pieces are monotone and `optimal` returns only verified motions).
 fn swings_past_a_range(a: &Attempt, asked: Motion) -> bool {
     let failed = a.verification.failed_checks();
-    a.timing.ran(asked) == Motion::Smooth
+    matches!(a.timing.ran(asked), Motion::Smooth | Motion::Via)
         && !failed.is_empty()
         && failed
             .iter()
@@ -2003,7 +2003,7 @@ fn plan_with(
             }
         }
     }
-    // No start verified, and some failed only by a `smooth` motion swinging past a joint's
+    // No start verified, and some failed only by a `smooth` or `via` motion swinging past a joint's
     // position range: those starts again, the motion kept within the ranges (slower than
     // the unconstrained one, which is why the other starts go first).
     for (start, pass) in past_range {

@@ -506,36 +506,106 @@ pub fn time_path(
                 method: TimingMethod::Exact,
                 ..spec.clone()
             };
-            let mut durations: Vec<f64> = time_all(&exact, &zero_velocities)?
+            // The heuristic's velocities with the `held` ones at 0.
+            let via = |durations: &[f64], held: &[Vec<bool>]| {
+                let mut v = quintic::via_point_velocities(joints, durations)?;
+                for (vk, hk) in v.iter_mut().zip(held) {
+                    for (x, &h) in vk.iter_mut().zip(hk) {
+                        if h {
+                            *x = 0.0;
+                        }
+                    }
+                }
+                Ok::<_, TimingError>(v)
+            };
+            let initial: Vec<f64> = time_all(&exact, &zero_velocities)?
                 .iter()
                 .map(|s| s.duration)
                 .collect();
-            let mut velocities = quintic::via_point_velocities(joints, &durations)?;
-            for _ in 0..VIA_MAX_ROUNDS {
-                let next: Vec<f64> = time_all(&exact, &velocities)?
-                    .iter()
-                    .map(|s| s.duration)
-                    .collect();
-                let change = next
-                    .iter()
-                    .zip(&durations)
-                    .map(|(a, b)| ((a - b) / b).abs())
-                    .fold(0.0, f64::max);
-                durations = next;
-                velocities = quintic::via_point_velocities(joints, &durations)?;
-                if change < VIA_CONVERGENCE {
+            // Each range round holds at least one more (waypoint, joint) at rest, so
+            // `joints × dof + 1` rounds end it: with every velocity held, the pieces are
+            // rest-to-rest quintics, monotone between their waypoints.
+            let mut held = vec![vec![false; dof]; joints.len()];
+            let ranged = limits.iter().any(|l| l.position.is_some());
+            let rounds = if ranged { joints.len() * dof + 1 } else { 1 };
+            let mut last = None;
+            for _ in 0..rounds {
+                let mut durations = initial.clone();
+                let mut velocities = via(&durations, &held)?;
+                for _ in 0..VIA_MAX_ROUNDS {
+                    let next: Vec<f64> = time_all(&exact, &velocities)?
+                        .iter()
+                        .map(|s| s.duration)
+                        .collect();
+                    let change = next
+                        .iter()
+                        .zip(&durations)
+                        .map(|(a, b)| ((a - b) / b).abs())
+                        .fold(0.0, f64::max);
+                    durations = next;
+                    velocities = via(&durations, &held)?;
+                    if change < VIA_CONVERGENCE {
+                        break;
+                    }
+                }
+                let segments = time_all(spec, &velocities)?;
+                let more =
+                    ranged && hold_past_ranges(joints, &velocities, &segments, limits, &mut held)?;
+                last = Some(PathTiming {
+                    segments,
+                    velocities,
+                    accelerations: zero_velocities.clone(),
+                    spline: None,
+                    fallback: None,
+                });
+                if !more {
                     break;
                 }
             }
-            Ok(PathTiming {
-                segments: time_all(spec, &velocities)?,
-                velocities,
-                accelerations: zero_velocities,
-                spline: None,
-                fallback: None,
-            })
+            Ok(last.expect("at least one round"))
         }
     }
+}
+
+/// Via motion within position ranges: where a segment's quintic (`velocities` at its ends,
+/// accelerations 0, its duration from `segments`) leaves a joint's range
+/// ([`Limits::range_holds`], exact extrema), that joint's velocities at both ends of the
+/// segment are held at 0 (`held`). The heuristic sets a fast velocity before a waypoint at
+/// a range's edge, from which the joint overshoots it. Returns whether a velocity was newly
+/// held (none can be once both ends of every offending piece rest: a rest-to-rest quintic
+/// between two waypoints in range stays between them).
+///
+/// # Errors
+/// [`TimingError::Quintic`] when a segment's quintic cannot be built.
+fn hold_past_ranges(
+    joints: &[Vec<f64>],
+    velocities: &[Vec<f64>],
+    segments: &[SegmentTiming],
+    limits: &[Limits],
+    held: &mut [Vec<bool>],
+) -> Result<bool, TimingError> {
+    let mut more = false;
+    for (i, segment) in segments.iter().enumerate() {
+        for (j, l) in limits.iter().enumerate() {
+            if l.position.is_none() {
+                continue;
+            }
+            let q = Quintic::new(
+                State::new(joints[i][j], velocities[i][j], 0.0),
+                State::new(joints[i + 1][j], velocities[i + 1][j], 0.0),
+                segment.duration,
+            )?;
+            if !l.range_holds(&q) {
+                for k in [i, i + 1] {
+                    if !held[k][j] && velocities[k][j] != 0.0 {
+                        held[k][j] = true;
+                        more = true;
+                    }
+                }
+            }
+        }
+    }
+    Ok(more)
 }
 
 /// `smooth` motion: the minimum-time C2 quintic spline through every path point
@@ -725,6 +795,79 @@ mod tests {
         // The GA ran, and found a duration past the band.
         assert_eq!(seg.ga.len(), 1);
         assert!(seg.ga[0].ga_duration > 0.1, "{:?}", seg.ga[0]);
+    }
+
+    /// Joint 0's quintic of every segment of a timed via path (accelerations 0).
+    fn via_pieces(joints: &[Vec<f64>], t: &PathTiming) -> Vec<Quintic> {
+        (0..t.segments.len())
+            .map(|i| {
+                Quintic::new(
+                    State::new(joints[i][0], t.velocities[i][0], 0.0),
+                    State::new(joints[i + 1][0], t.velocities[i + 1][0], 0.0),
+                    t.segments[i].duration,
+                )
+                .expect("quintic")
+            })
+            .collect()
+    }
+
+    /// The lowest and highest position of a timed via path, by dense sampling of each
+    /// segment's quintic (an independent check of the exact extrema).
+    fn sampled_span(joints: &[Vec<f64>], t: &PathTiming) -> (f64, f64) {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for q in via_pieces(joints, t) {
+            for k in 0..=2000 {
+                let p = q.position(q.duration() * f64::from(k) / 2000.0);
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+        }
+        (lo, hi)
+    }
+
+    #[test]
+    fn a_via_motion_with_position_ranges_stays_inside_them() {
+        // Up to 0.99, a short step to the range's edge at 1.0, back to 0.2: the heuristic's
+        // velocity at 0.99 carries the joint past 1.0 (1.036 rad, exact timing).
+        let joints: Vec<Vec<f64>> = [0.0, 0.5, 0.99, 1.0, 0.2]
+            .iter()
+            .map(|&q| vec![q])
+            .collect();
+        let free = Limits::new(1.0, 1.0).expect("limits");
+        let ranged = free.with_position(0.0, 1.0).expect("range");
+        let text = include_str!("../../../scenarios/paper/general-obstacle.toml");
+        let s = crate::scenario::parse(text, "general-obstacle.toml", "general").expect("valid");
+        for method in [TimingMethod::Exact, TimingMethod::CosineGa] {
+            let spec = TimingSpec {
+                motion: Motion::Via,
+                method,
+                ..s.timing.clone()
+            };
+            let unbounded = time_path(&spec, &joints, &[free]).expect("timed");
+            let (_, hi) = sampled_span(&joints, &unbounded);
+            assert!(hi > 1.0 + 1e-6, "{method:?}: the premise: {hi}");
+            let kept = time_path(&spec, &joints, &[ranged]).expect("timed");
+            let (lo, hi) = sampled_span(&joints, &kept);
+            assert!(lo >= -1e-9 && hi <= 1.0 + 1e-9, "{method:?}: [{lo}, {hi}]");
+            // Still a via motion away from the edge (it passes 0.5 moving, stops at 0.99),
+            // and every segment within the rate limits.
+            assert!(
+                kept.velocities[1][0] > 0.1,
+                "{method:?}: {:?}",
+                kept.velocities
+            );
+            assert_eq!(
+                kept.velocities[2][0].to_bits(),
+                0.0_f64.to_bits(),
+                "{method:?}"
+            );
+            for (i, q) in via_pieces(&joints, &kept).iter().enumerate() {
+                assert!(
+                    q.limit_ratio(&free).expect("ratio") <= 1.0 + 1e-9,
+                    "{method:?} {i}"
+                );
+            }
+        }
     }
 
     #[test]

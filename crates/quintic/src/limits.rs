@@ -82,7 +82,8 @@ impl Limits {
 
     /// Whether the piece `q` of this joint stays in the position range ([`Limits::contains`]
     /// of its exact position extrema); always, without a range (no extrema computed).
-    pub(crate) fn range_holds(&self, q: &crate::Quintic) -> bool {
+    #[must_use]
+    pub fn range_holds(&self, q: &crate::Quintic) -> bool {
         self.position.is_none() || {
             let e = q.position_extrema();
             self.contains(e.min.value) && self.contains(e.max.value)
