@@ -610,8 +610,8 @@ struct Attempt {
 /// Turns a planned tool path into a timed, verified trajectory on `branch`: Cartesian
 /// waypoints inserted where the joint-space line between waypoints strays more than
 /// `tolerance` (m) from the planned path (what a rest-to-rest segment follows), IK, timing,
-/// the quintic trajectory, verification, the executed path's deviation. With `strict` and
-/// via-point motion (which leaves the joint-space line), waypoints are also inserted in the
+/// the quintic trajectory, verification, the executed path's deviation. With `strict` and a
+/// via or smooth motion (which leaves the joint-space line), waypoints are also inserted in the
 /// segments whose sampled executed path strays, and the path is timed again, at most
 /// [`MAX_INSERTION_ROUNDS`] times. `pass` says what an earlier pass over the same path
 /// learned ([`Pass`]).
@@ -912,14 +912,18 @@ impl Attempt {
 /// its knots), and an interior one puts the arm below its required clearance (obstacles,
 /// the ground, itself: [`ArmClearance`], the verification's own reading). The ends are left
 /// to the end-pose checks (a tour leg's tool may touch the ground there). Timing such a path
-/// would only confirm the collision.
+/// would only confirm the collision. With `strict` (the timing's tolerance, [`execute`]) a
+/// `smooth` or `via` timing may insert points and solve the IK again, so the configurations
+/// that run need not be these: only a rest-to-rest motion is judged then.
 fn passes_through_a_collision(
     scenario: &Scenario,
     model: &ArmModel<'_>,
     joints: &[Vec<f64>],
+    strict: bool,
 ) -> bool {
     use quintic::ConfigConstraint;
-    if scenario.timing.motion == Motion::Optimal || joints.len() < 3 {
+    let motion = scenario.timing.motion;
+    if motion == Motion::Optimal || (strict && motion != Motion::RestToRest) || joints.len() < 3 {
         return false;
     }
     let clearance = ArmClearance::new(model);
@@ -1951,8 +1955,8 @@ fn plan_with(
     let mut past_range: Vec<(&IkStart, Pass)> = Vec::new();
     // The first start, when its path must collide: timed only to report the failure.
     let mut first_doomed: Option<(&IkStart, Densified)> = None;
+    let strict = scenario.planner.path_tolerance.is_some();
     let execute_tool_path = |start: &IkStart, densified| {
-        let strict = scenario.planner.path_tolerance.is_some();
         execute_densified(
             scenario,
             &robot,
@@ -1965,7 +1969,6 @@ fn plan_with(
         )
     };
     let tool_path = |start: &IkStart, pass: &Pass| {
-        let strict = scenario.planner.path_tolerance.is_some();
         let run = planner_run.clone();
         execute(
             scenario, &robot, &model, run, start, tolerance, strict, pass,
@@ -1974,9 +1977,10 @@ fn plan_with(
     for start in &starts {
         let densified = densify_plan(scenario, &robot, &planner_run, start, tolerance);
         // A start whose path must collide is not timed; the first start's is, should the
-        // plan fail and report it.
+        // plan fail and report it. It counts as a collision (the whole-arm and joint-space
+        // routes may follow) even where its timing would have stopped at an error first.
         if let Ok((_, joints)) = &densified
-            && passes_through_a_collision(scenario, &model, joints)
+            && passes_through_a_collision(scenario, &model, joints, strict)
         {
             collided = true;
             if first.is_none() && first_doomed.is_none() {
@@ -2037,7 +2041,7 @@ fn plan_with(
                     let densified = densify_plan(scenario, &robot, &run, &start, tol);
                     // A path that must collide is not timed (the finer tolerance may clear).
                     if let Ok((_, joints)) = &densified
-                        && passes_through_a_collision(scenario, &model, joints)
+                        && passes_through_a_collision(scenario, &model, joints, true)
                     {
                         continue;
                     }

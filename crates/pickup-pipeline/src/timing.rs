@@ -17,6 +17,10 @@ pub const LIMIT_SLACK: f64 = 1e-9;
 const VIA_CONVERGENCE: f64 = 1e-9;
 /// Most rounds of the via-point iteration (velocities depend on durations and back).
 const VIA_MAX_ROUNDS: usize = 50;
+/// Most grid values [`SegmentOracle::feasible_between`] checks between its two durations
+/// (the paper's 10-bit grid has 1024 in all; a 30-bit one would otherwise take up to 10⁹
+/// oracle calls per segment).
+pub const MAX_BETWEEN_CHECKS: u64 = 4096;
 
 /// The GA oracle of a whole segment (all joints share one duration): feasible when every
 /// joint's quintic between its boundary states is within its limits. Used for via-point
@@ -30,8 +34,11 @@ pub struct SegmentOracle {
 
 impl SegmentOracle {
     /// Whether the segment is feasible at `from` and `to` (s) and at every value of
-    /// `encoding`'s grid between them: the two lie in one window of feasible durations.
-    /// At most `2^bits + 2` oracle calls.
+    /// `encoding`'s grid between them: the two lie in one window of feasible durations (to
+    /// the grid's resolution: a band of infeasible durations narrower than a grid step can
+    /// go unseen). Where the grid holds more than [`MAX_BETWEEN_CHECKS`] values between them,
+    /// that many evenly spread ones are checked. At most `MAX_BETWEEN_CHECKS + 2` oracle
+    /// calls.
     #[must_use]
     pub fn feasible_between(&self, from: f64, to: f64, encoding: &cosine_ga::Encoding) -> bool {
         let (lo, hi) = (from.min(to), from.max(to));
@@ -40,7 +47,16 @@ impl SegmentOracle {
             return false;
         }
         let (first, last) = (encoding.ceil_integer(lo), encoding.ceil_integer(hi));
-        (first..last).all(|n| ok(encoding.decode(n)))
+        let count = last.saturating_sub(first);
+        if count <= MAX_BETWEEN_CHECKS {
+            return (first..last).all(|n| ok(encoding.decode(n)));
+        }
+        (0..MAX_BETWEEN_CHECKS).all(|k| {
+            // The k-th of MAX_BETWEEN_CHECKS evenly spread values (exact in u128).
+            let offset = u128::from(k) * u128::from(count) / u128::from(MAX_BETWEEN_CHECKS);
+            let n = first + u64::try_from(offset).unwrap_or(count - 1);
+            ok(encoding.decode(n))
+        })
     }
 
     /// The largest limit ratio over the joints for a segment lasting `h` seconds.
@@ -152,7 +168,9 @@ pub struct SegmentTiming {
     pub exact_joint_times: Vec<f64>,
     /// The exact optimum of the common duration (s).
     pub exact_duration: f64,
-    /// GA runs: one per joint (rest-to-rest), one per segment (via), none (exact).
+    /// GA runs: one per joint (rest-to-rest), one per segment (via), none (exact); none
+    /// either for a via segment whose GA found no feasible duration in its range (then
+    /// [`SegmentTiming::ga_missed`]).
     pub ga: Vec<GaRun>,
     /// Via-point motion with a GA method: the GA's duration did not run, and the segment
     /// lasts its exact duration. The via velocities are found for the exact durations, and
@@ -458,8 +476,10 @@ fn time_segment(
 /// long as its slowest joint. Via-point motion (beyond the paper): boundary velocities from
 /// the classic via-point heuristic depend on the durations, so exact common durations and
 /// velocities are iterated to a fixed point (bounded rounds); then the configured method
-/// times every segment for the last velocities, judging all joints together. The
-/// trajectory is verified independently afterwards in any case.
+/// times every segment for the last velocities, judging all joints together. With position
+/// ranges in `limits`, a via piece that leaves one has its joint's velocities held at rest
+/// and the path is timed again (bounded rounds, `hold_past_ranges`). The trajectory is
+/// verified independently afterwards in any case.
 ///
 /// # Errors
 /// [`TimingError`] naming the segment and joint.
@@ -522,16 +542,11 @@ pub fn time_path(
                 .iter()
                 .map(|s| s.duration)
                 .collect();
-            // Each range round holds at least one more (waypoint, joint) at rest, so
-            // `joints × dof + 1` rounds end it: with every velocity held, the pieces are
-            // rest-to-rest quintics, monotone between their waypoints.
-            let mut held = vec![vec![false; dof]; joints.len()];
-            let ranged = limits.iter().any(|l| l.position.is_some());
-            let rounds = if ranged { joints.len() * dof + 1 } else { 1 };
-            let mut last = None;
-            for _ in 0..rounds {
+            // Exact durations and the heuristic's velocities iterated to a fixed point, the
+            // `held` velocities at 0.
+            let fixed_point = |held: &[Vec<bool>]| {
                 let mut durations = initial.clone();
-                let mut velocities = via(&durations, &held)?;
+                let mut velocities = via(&durations, held)?;
                 for _ in 0..VIA_MAX_ROUNDS {
                     let next: Vec<f64> = time_all(&exact, &velocities)?
                         .iter()
@@ -543,32 +558,50 @@ pub fn time_path(
                         .map(|(a, b)| ((a - b) / b).abs())
                         .fold(0.0, f64::max);
                     durations = next;
-                    velocities = via(&durations, &held)?;
+                    velocities = via(&durations, held)?;
                     if change < VIA_CONVERGENCE {
                         break;
                     }
                 }
+                Ok::<_, TimingError>((durations, velocities))
+            };
+            // With position ranges, the pieces that leave one have their velocities held at
+            // rest, first for the exact durations (the configured method, the GA, runs once
+            // they stand), then for the durations that run. Each hold round holds at least
+            // one more (waypoint, joint), so `joints × dof + 1` rounds end it: with every
+            // velocity held, the pieces are rest-to-rest quintics, monotone between their
+            // waypoints.
+            let mut held = vec![vec![false; dof]; joints.len()];
+            let ranged = limits.iter().any(|l| l.position.is_some());
+            let rounds = joints.len() * dof + 1;
+            let mut round = 0;
+            loop {
+                round += 1;
+                let may_hold = ranged && round < rounds;
+                let (durations, velocities) = fixed_point(&held)?;
+                if may_hold && hold_past_ranges(joints, &velocities, &durations, limits, &mut held)?
+                {
+                    continue;
+                }
                 let segments = time_all(spec, &velocities)?;
-                let more =
-                    ranged && hold_past_ranges(joints, &velocities, &segments, limits, &mut held)?;
-                last = Some(PathTiming {
+                let ran: Vec<f64> = segments.iter().map(|s| s.duration).collect();
+                if may_hold && hold_past_ranges(joints, &velocities, &ran, limits, &mut held)? {
+                    continue;
+                }
+                return Ok(PathTiming {
                     segments,
                     velocities,
-                    accelerations: zero_velocities.clone(),
+                    accelerations: zero_velocities,
                     spline: None,
                     fallback: None,
                 });
-                if !more {
-                    break;
-                }
             }
-            Ok(last.expect("at least one round"))
         }
     }
 }
 
 /// Via motion within position ranges: where a segment's quintic (`velocities` at its ends,
-/// accelerations 0, its duration from `segments`) leaves a joint's range
+/// accelerations 0, its duration from `durations`, s) leaves a joint's range
 /// ([`Limits::range_holds`], exact extrema), that joint's velocities at both ends of the
 /// segment are held at 0 (`held`). The heuristic sets a fast velocity before a waypoint at
 /// a range's edge, from which the joint overshoots it. Returns whether a velocity was newly
@@ -580,12 +613,12 @@ pub fn time_path(
 fn hold_past_ranges(
     joints: &[Vec<f64>],
     velocities: &[Vec<f64>],
-    segments: &[SegmentTiming],
+    durations: &[f64],
     limits: &[Limits],
     held: &mut [Vec<bool>],
 ) -> Result<bool, TimingError> {
     let mut more = false;
-    for (i, segment) in segments.iter().enumerate() {
+    for (i, &duration) in durations.iter().enumerate() {
         for (j, l) in limits.iter().enumerate() {
             if l.position.is_none() {
                 continue;
@@ -593,7 +626,7 @@ fn hold_past_ranges(
             let q = Quintic::new(
                 State::new(joints[i][j], velocities[i][j], 0.0),
                 State::new(joints[i + 1][j], velocities[i + 1][j], 0.0),
-                segment.duration,
+                duration,
             )?;
             if !l.range_holds(&q) {
                 for k in [i, i + 1] {
@@ -795,6 +828,49 @@ mod tests {
         // The GA ran, and found a duration past the band.
         assert_eq!(seg.ga.len(), 1);
         assert!(seg.ga[0].ga_duration > 0.1, "{:?}", seg.ga[0]);
+    }
+
+    #[test]
+    fn a_via_segment_whose_ga_finds_no_feasible_duration_lasts_its_exact_duration() {
+        let text = include_str!("../../../scenarios/paper/general-obstacle.toml");
+        let s = crate::scenario::parse(text, "general-obstacle.toml", "general").expect("valid");
+        let mut spec = TimingSpec {
+            motion: Motion::Via,
+            ..s.timing.clone()
+        };
+        // A GA range inside the band of durations that break the boundary velocities.
+        spec.ga.encoding.t0 = 0.5;
+        spec.ga.encoding.tf = 1.0;
+        let o = &via_like().joints[0];
+        let segment = SegmentOracle { joints: vec![*o] };
+        // The premise: the GA alone finds nothing there.
+        assert!(matches!(
+            run_ga(&spec, &segment, 0, None, 0.01),
+            Err(TimingError::NoFeasibleDuration { .. })
+        ));
+        let seg = time_segment(&spec, 0, &[o.from], &[o.to], &[o.limits]).expect("timed");
+        assert!(seg.ga_missed, "{seg:?}");
+        assert!(seg.ga.is_empty());
+        assert_eq!(seg.duration.to_bits(), seg.exact_duration.to_bits());
+        assert!(segment.limit_ratio(seg.duration) <= 1.0 + LIMIT_SLACK);
+    }
+
+    #[test]
+    fn feasible_between_on_a_fine_grid_checks_a_spread_and_still_sees_the_band() {
+        // A 30-bit grid: about 10^9 values between the ends, of which MAX_BETWEEN_CHECKS
+        // evenly spread ones are checked.
+        let mut enc = cosine_ga::Encoding::paper();
+        enc.bits = 30;
+        let rest = SegmentOracle {
+            joints: vec![oracle(0.8)],
+        };
+        let h = quintic::rest_to_rest::min_duration(0.8, &rest.joints[0].limits).expect("h");
+        let (first, last) = (enc.ceil_integer(h), enc.ceil_integer(enc.tf));
+        assert!(last - first > 1000 * MAX_BETWEEN_CHECKS);
+        assert!(rest.feasible_between(h * (1.0 + 1e-12), enc.tf, &enc));
+        assert!(!rest.feasible_between(0.9 * h, enc.tf, &enc));
+        // The band between 10 ms and about 3.5 s spans millions of grid values: seen.
+        assert!(!via_like().feasible_between(0.01, enc.tf, &enc));
     }
 
     /// Joint 0's quintic of every segment of a timed via path (accelerations 0).

@@ -200,7 +200,7 @@ fn a_tool_path_through_a_colliding_configuration_is_not_timed_and_would_have_col
             let Ok((path, joints)) = densify_plan(s, robot, &run, start, tolerance) else {
                 continue;
             };
-            if !passes_through_a_collision(s, model, &joints) {
+            if !passes_through_a_collision(s, model, &joints, false) {
                 continue;
             }
             skipped += 1;
@@ -225,10 +225,29 @@ fn a_tool_path_through_a_colliding_configuration_is_not_timed_and_would_have_col
             // `optimal` moves its knots: the same configurations are not judged for it.
             let mut free = s.clone();
             free.timing.motion = Motion::Optimal;
-            assert!(!passes_through_a_collision(&free, model, &joints));
-            // Nor are the ends alone (a tour leg's tool may touch the ground there).
-            let ends = [joints[0].clone(), joints[joints.len() - 1].clone()];
-            assert!(!passes_through_a_collision(s, model, &ends));
+            assert!(!passes_through_a_collision(&free, model, &joints, false));
+            // With a strict tolerance only rest-to-rest keeps these configurations (a smooth
+            // or via timing may insert points and solve the IK again).
+            let mut rest = s.clone();
+            rest.timing.motion = Motion::RestToRest;
+            assert!(passes_through_a_collision(&rest, model, &joints, true));
+            let mut smooth = s.clone();
+            smooth.timing.motion = Motion::Smooth;
+            assert!(!passes_through_a_collision(&smooth, model, &joints, true));
+            // Nor are the ends (a tour leg's tool may touch the ground there): a colliding
+            // configuration counts between clear ones, not at the ends.
+            let clearance = ArmClearance::new(model);
+            let bad = joints[1..joints.len() - 1]
+                .iter()
+                .find(|q| quintic::ConfigConstraint::clearance(&clearance, q) < 0.0)
+                .expect("a colliding interior configuration")
+                .clone();
+            let good = joints[0].clone();
+            assert!(quintic::ConfigConstraint::clearance(&clearance, &good) >= 0.0);
+            let inside = [good.clone(), bad.clone(), good.clone()];
+            assert!(passes_through_a_collision(s, model, &inside, false));
+            let at_the_ends = [bad.clone(), good, bad];
+            assert!(!passes_through_a_collision(s, model, &at_the_ends, false));
         }
         // The premise: this scene's tool path collides from some start.
         assert!(skipped > 0, "no start of {} was skipped", starts.len());
