@@ -873,13 +873,13 @@ mod tests {
         assert!(!via_like().feasible_between(0.01, enc.tf, &enc));
     }
 
-    /// Joint 0's quintic of every segment of a timed via path (accelerations 0).
-    fn via_pieces(joints: &[Vec<f64>], t: &PathTiming) -> Vec<Quintic> {
+    /// Joint `j`'s quintic of every segment of a timed via path (accelerations 0).
+    fn via_pieces(joints: &[Vec<f64>], t: &PathTiming, j: usize) -> Vec<Quintic> {
         (0..t.segments.len())
             .map(|i| {
                 Quintic::new(
-                    State::new(joints[i][0], t.velocities[i][0], 0.0),
-                    State::new(joints[i + 1][0], t.velocities[i + 1][0], 0.0),
+                    State::new(joints[i][j], t.velocities[i][j], 0.0),
+                    State::new(joints[i + 1][j], t.velocities[i + 1][j], 0.0),
                     t.segments[i].duration,
                 )
                 .expect("quintic")
@@ -891,7 +891,7 @@ mod tests {
     /// segment's quintic (an independent check of the exact extrema).
     fn sampled_span(joints: &[Vec<f64>], t: &PathTiming) -> (f64, f64) {
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for q in via_pieces(joints, t) {
+        for q in via_pieces(joints, t, 0) {
             for k in 0..=2000 {
                 let p = q.position(q.duration() * f64::from(k) / 2000.0);
                 lo = lo.min(p);
@@ -937,13 +937,86 @@ mod tests {
                 0.0_f64.to_bits(),
                 "{method:?}"
             );
-            for (i, q) in via_pieces(&joints, &kept).iter().enumerate() {
+            for (i, q) in via_pieces(&joints, &kept, 0).iter().enumerate() {
                 assert!(
                     q.limit_ratio(&free).expect("ratio") <= 1.0 + 1e-9,
                     "{method:?} {i}"
                 );
             }
         }
+    }
+
+    #[test]
+    fn via_motions_over_random_paths_stay_within_ranges_as_tight_as_the_waypoints() {
+        use rand_chacha::ChaCha8Rng;
+        use rand_core::{RngCore, SeedableRng};
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let text = include_str!("../../../scenarios/paper/general-obstacle.toml");
+        let s = crate::scenario::parse(text, "general-obstacle.toml", "general").expect("valid");
+        let spec = TimingSpec {
+            motion: Motion::Via,
+            method: TimingMethod::Exact,
+            ..s.timing.clone()
+        };
+        // Whether the via motion of `joints` leaves `limits`' ranges, by dense sampling
+        // (independent of the exact extrema the holds use); checks the rate limits too.
+        let leaves = |joints: &[Vec<f64>], t: &PathTiming, limits: &[Limits], case: usize| {
+            let mut out = false;
+            for (j, l) in limits.iter().enumerate() {
+                let (lo, hi) = l.position.expect("range");
+                for q in via_pieces(joints, t, j) {
+                    assert!(
+                        q.limit_ratio(l).expect("ratio") <= 1.0 + 1e-9,
+                        "case {case}"
+                    );
+                    out |= (0..=400).any(|k| {
+                        let p = q.position(q.duration() * f64::from(k) / 400.0);
+                        p < lo - 1e-9 || p > hi + 1e-9
+                    });
+                }
+            }
+            out
+        };
+        let mut left_without_holds = 0;
+        for case in 0..200 {
+            let dof = 1 + (case % 3);
+            let n = 3 + (case % 6);
+            let joints: Vec<Vec<f64>> = (0..n)
+                .map(|_| (0..dof).map(|_| 2.0 * unit() - 1.0).collect())
+                .collect();
+            let limits: Vec<Limits> = (0..dof)
+                .map(|j| {
+                    let free = Limits::new(0.5 + 2.0 * unit(), 0.5 + 2.0 * unit()).expect("limits");
+                    // The range as tight as the waypoints allow: its ends are waypoints.
+                    let lo = joints.iter().map(|q| q[j]).fold(f64::INFINITY, f64::min);
+                    let hi = joints
+                        .iter()
+                        .map(|q| q[j])
+                        .fold(f64::NEG_INFINITY, f64::max);
+                    free.with_position(lo, hi).expect("range")
+                })
+                .collect();
+            let kept = time_path(&spec, &joints, &limits).expect("timed");
+            assert!(
+                !leaves(&joints, &kept, &limits, case),
+                "case {case} leaves a range"
+            );
+            // The same path timed without the ranges, judged against them.
+            let rates: Vec<Limits> = limits
+                .iter()
+                .map(|l| Limits {
+                    position: None,
+                    ..*l
+                })
+                .collect();
+            let free = time_path(&spec, &joints, &rates).expect("timed");
+            if leaves(&joints, &free, &limits, case) {
+                left_without_holds += 1;
+            }
+        }
+        // The premise: without the holds, a good share of these motions leave a range.
+        assert!(left_without_holds >= 40, "{left_without_holds} of 200");
     }
 
     #[test]
