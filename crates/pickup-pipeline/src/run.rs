@@ -611,8 +611,8 @@ struct Attempt {
 /// waypoints inserted where the joint-space line between waypoints strays more than
 /// `tolerance` (m) from the planned path (what a rest-to-rest segment follows), IK, timing,
 /// the quintic trajectory, verification, the executed path's deviation. With `strict` and a
-/// via or smooth motion (which leaves the joint-space line), waypoints are also inserted in the
-/// segments whose sampled executed path strays, and the path is timed again, at most
+/// via or smooth motion (which leaves the joint-space line), waypoints are also inserted in
+/// the segments whose sampled executed path strays, and the path is timed again, at most
 /// [`MAX_INSERTION_ROUNDS`] times. `pass` says what an earlier pass over the same path
 /// learned ([`Pass`]).
 #[allow(clippy::too_many_arguments)]
@@ -717,8 +717,8 @@ struct Pass {
 }
 
 impl Pass {
-    /// The pass that keeps a `smooth` or `via` motion within the position ranges, after `first`
-    /// swung past one ([`swings_past_a_range`]).
+    /// The pass that keeps a `smooth` or `via` motion within the position ranges, after
+    /// `first` swung past one ([`swings_past_a_range`]).
     fn within_ranges(first: &PathTiming) -> Pass {
         Pass {
             ranged: true,
@@ -2007,9 +2007,9 @@ fn plan_with(
             }
         }
     }
-    // No start verified, and some failed only by a `smooth` or `via` motion swinging past a joint's
-    // position range: those starts again, the motion kept within the ranges (slower than
-    // the unconstrained one, which is why the other starts go first).
+    // No start verified, and some failed only by a `smooth` or `via` motion swinging past a
+    // joint's position range: those starts again, the motion kept within the ranges (slower
+    // than the unconstrained one, which is why the other starts go first).
     for (start, pass) in past_range {
         if let Ok(a) = tool_path(start, &pass)
             && a.verified()
