@@ -18,7 +18,7 @@ const VIA_CONVERGENCE: f64 = 1e-9;
 /// Most rounds of the via-point iteration (velocities depend on durations and back).
 const VIA_MAX_ROUNDS: usize = 50;
 /// Most grid values [`SegmentOracle::feasible_between`] checks between its two durations
-/// (the paper's 10-bit grid has 1024 in all; a 30-bit one would otherwise take up to 10⁹
+/// (the paper's 9-bit grid has 512 in all; a 30-bit one would otherwise take up to 10⁹
 /// oracle calls per segment).
 pub const MAX_BETWEEN_CHECKS: u64 = 4096;
 
