@@ -18,9 +18,14 @@
 //!   1-Lipschitz in the arm's travel), so a reading in between is at least
 //!   `(c_a + c_b - L T) / 2`. Where that bound is inconclusive (below the requirement while
 //!   both samples are above it) the interval is halved, up to [`MAX_REFINE_DEPTH`] times
-//!   ([`apf_plan::certify::certify_interval`]). The obstacle channels (tool, arm) and the
-//!   body channels (ground, self) are certified in two separate passes, so that halvings
-//!   one needs do not change the other's samples.
+//!   ([`apf_plan::certify::certify_interval`]), and at most [`MAX_REFINE_PROBES`] midpoint
+//!   poses over the whole verification: past that budget an inconclusive interval keeps
+//!   its (sound) bound, so the verdict can only grow more cautious, never wrong. An arm
+//!   that touches something at exactly the requirement over a long stretch would otherwise
+//!   take `2^MAX_REFINE_DEPTH` poses per sample interval (a fuzz case, the paper arm folded
+//!   onto itself with `link_radius = 0`: 11.7 s of verification). The obstacle channels
+//!   (tool, arm) and the body channels (ground, self) are certified in two separate passes,
+//!   so that halvings one needs do not change the other's samples.
 
 use apf_plan::DistanceField;
 use apf_plan::certify::{Certificate, IntervalSpec, Reading, Sample, certify_interval};
@@ -662,6 +667,10 @@ pub const MAX_SAMPLES: usize = 500_000;
 /// Most halvings of one sample interval when its certified bound is not conclusive.
 pub const MAX_REFINE_DEPTH: u32 = 10;
 
+/// Most midpoint poses the halvings of one verification take over all its intervals and
+/// both passes (twice [`MAX_SAMPLES`]); past it an inconclusive interval keeps its bound.
+pub const MAX_REFINE_PROBES: u64 = 2 * MAX_SAMPLES as u64;
+
 struct ClearanceCheck<'a> {
     robot: &'a Robot,
     trajectory: &'a Trajectory,
@@ -679,9 +688,18 @@ struct ClearanceCheck<'a> {
     links: Option<Approach>,
     ground: Option<BodyApproach>,
     self_collision: Option<BodyApproach>,
+    /// Midpoint poses left to the halvings ([`MAX_REFINE_PROBES`]).
+    probes_left: std::cell::Cell<u64>,
 }
 
 impl ClearanceCheck<'_> {
+    /// Takes one midpoint pose from the budget; false once it is spent.
+    fn spend_probe(&self) -> bool {
+        let left = self.probes_left.get();
+        self.probes_left.set(left.saturating_sub(1));
+        left > 0
+    }
+
     fn pose(&self, t: f64, q: &[f64]) -> Result<Option<Pose>, VerifyError> {
         let tip = self.robot.tool_position(q)?;
         let mut arm = self.arm.borrow_mut();
@@ -811,6 +829,9 @@ impl ClearanceCheck<'_> {
         };
         let [tool, links] =
             certify_interval(a, b, &spec, &mut |ta, tb| self.travel(ta, tb), &mut |t| {
+                if !self.spend_probe() {
+                    return Ok(None);
+                }
                 self.pose(t, &self.trajectory.sample_at(t).position)
             })?;
         for (slot, c) in [(&mut self.tool, tool), (&mut self.links, links)] {
@@ -835,6 +856,9 @@ impl ClearanceCheck<'_> {
         };
         let [ground, own] =
             certify_interval(a, b, &spec, &mut |ta, tb| self.travel(ta, tb), &mut |t| {
+                if !self.spend_probe() {
+                    return Ok(None);
+                }
                 self.body_pose(t, &self.trajectory.sample_at(t).position)
             })?;
         Self::record_body(&mut self.ground, &ground);
@@ -852,6 +876,21 @@ pub fn verify(
     trajectory: &Trajectory,
     model: &ArmModel<'_>,
     rate_hz: f64,
+) -> Result<Verification, VerifyError> {
+    verify_with_probes(robot, trajectory, model, rate_hz, MAX_REFINE_PROBES)
+}
+
+/// [`verify`] with at most `probes` midpoint poses for the halvings of inconclusive
+/// intervals (instead of [`MAX_REFINE_PROBES`]); 0 certifies from the samples alone.
+///
+/// # Errors
+/// As [`verify`].
+pub fn verify_with_probes(
+    robot: &Robot,
+    trajectory: &Trajectory,
+    model: &ArmModel<'_>,
+    rate_hz: f64,
+    probes: u64,
 ) -> Result<Verification, VerifyError> {
     let required_clearance = model.clearance();
     let expected = trajectory.total_duration() * rate_hz;
@@ -940,6 +979,7 @@ pub fn verify(
         links: None,
         ground: None,
         self_collision: None,
+        probes_left: std::cell::Cell::new(probes),
     };
     let mut previous: Option<Pose> = None;
     let mut previous_body: Option<BodyPose> = None;

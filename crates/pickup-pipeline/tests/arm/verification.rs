@@ -7,7 +7,7 @@ use glam::DVec3;
 use pickup_pipeline::arm::{ArmModel, Contact, Ground};
 use pickup_pipeline::robot::Robot;
 use pickup_pipeline::scenario::{RobotSpec, Units};
-use pickup_pipeline::verify::verify;
+use pickup_pipeline::verify::{verify, verify_with_probes};
 use quintic::Trajectory;
 
 use crate::independent::segment_segment;
@@ -30,12 +30,12 @@ fn trajectory(robot: &Robot, points: &[DVec3], elbow: Elbow) -> Trajectory {
     Trajectory::new(&joints, &vec![2.0; points.len() - 1], None, None).expect("trajectory")
 }
 
-#[test]
-fn verification_catches_an_elbow_below_the_ground_and_names_it() {
-    let robot = Robot::from_spec(&RobotSpec::paper()).expect("robot");
-    let fields: [&dyn DistanceField; 0] = [];
+/// The paper arm over the ground (no obstacles) and a path from (40, -10, 0) cm to
+/// (40, 10, 0) cm lifted 5 cm between its ends.
+fn over_the_ground(robot: &Robot) -> (ArmModel<'_>, [DVec3; 4]) {
+    let fields: &[&dyn DistanceField] = &[];
     let (start, goal) = (DVec3::new(0.40, -0.1, 0.0), DVec3::new(0.40, 0.1, 0.0));
-    let model = ArmModel::new(robot.chain(), &fields, 0.0, 0.0)
+    let model = ArmModel::new(robot.chain(), fields, 0.0, 0.0)
         .expect("model")
         .with_ground(Ground {
             height: 0.0,
@@ -43,6 +43,13 @@ fn verification_catches_an_elbow_below_the_ground_and_names_it() {
         })
         .expect("ground");
     let lifted = [start, start + DVec3::Z * 0.05, goal + DVec3::Z * 0.05, goal];
+    (model, lifted)
+}
+
+#[test]
+fn verification_catches_an_elbow_below_the_ground_and_names_it() {
+    let robot = Robot::from_spec(&RobotSpec::paper()).expect("robot");
+    let (model, lifted) = over_the_ground(&robot);
     // Elbow-up: clear of the ground (the tip rests on it only at the ends).
     let up = verify(
         &robot,
@@ -69,6 +76,33 @@ fn verification_catches_an_elbow_below_the_ground_and_names_it() {
         text.contains("the ground") && text.contains("arm piece"),
         "{text}"
     );
+}
+
+#[test]
+fn the_halvings_budget_only_makes_the_verdict_more_cautious() {
+    // The elbow-up motion over the ground, sampled at 2 Hz: its ground slack is certified
+    // between samples only by halving the intervals.
+    let robot = Robot::from_spec(&RobotSpec::paper()).expect("robot");
+    let (model, lifted) = over_the_ground(&robot);
+    let t = trajectory(&robot, &lifted, Elbow::Positive);
+    let full = verify(&robot, &t, &model, 2.0).expect("verify");
+    assert!(
+        full.collision_free(),
+        "{:?}",
+        full.violations(Units::default())
+    );
+    // No halvings: the same samples, the bound between them inconclusive.
+    let none = verify_with_probes(&robot, &t, &model, 2.0, 0).expect("verify");
+    assert!(!none.collision_free());
+    let (g, h) = (none.ground.expect("ground"), full.ground.expect("ground"));
+    assert!(
+        g.lower_bound < 0.0 && g.lower_bound <= h.lower_bound,
+        "{g:?} {h:?}"
+    );
+    // A budget spent early leaves a bound between the two, never a wrong verdict.
+    let some = verify_with_probes(&robot, &t, &model, 2.0, 3).expect("verify");
+    let s = some.ground.expect("ground");
+    assert!(g.lower_bound <= s.lower_bound && s.lower_bound <= h.lower_bound);
 }
 
 #[test]

@@ -86,6 +86,37 @@ const BASES: [&str; 4] = [
     "apf-vs-rrt-2d",
 ];
 
+/// Variants of the paper files with another `timing.motion` (they pin `rest-to-rest`), so
+/// that the via and smooth timings and the jerk limit meet mutated input too: the base,
+/// the motion, whether `robot.max_jerk = [250, 250, 250, 375, 375]` (deg/s³) is added.
+const MOTION_VARIANTS: [(&str, &str, bool); 3] = [
+    ("general-obstacle", "via", false),
+    ("general-obstacle", "smooth", true),
+    ("local-minimum", "via", true),
+];
+
+/// The fuzz bases: every paper file and every [`MOTION_VARIANTS`] entry, named.
+fn bases() -> Vec<(String, String)> {
+    let read = |b: &str| {
+        std::fs::read_to_string(workspace().join(format!("scenarios/paper/{b}.toml")))
+            .expect("paper scenario")
+    };
+    let mut out: Vec<(String, String)> = BASES.iter().map(|b| (b.to_string(), read(b))).collect();
+    for (base, motion, jerk) in MOTION_VARIANTS {
+        let text = read(base);
+        let pinned = "motion = \"rest-to-rest\"";
+        assert!(text.contains(pinned), "{base} pins rest-to-rest");
+        let mut text = text.replacen(pinned, &format!("motion = \"{motion}\""), 1);
+        if jerk {
+            let acc = text.find("max_acceleration").expect("max_acceleration");
+            text.insert_str(acc, "max_jerk = [250, 250, 250, 375, 375]\n");
+        }
+        let name = format!("{base}-{motion}{}", if jerk { "-jerk" } else { "" });
+        out.push((name, text));
+    }
+    out
+}
+
 #[derive(Default)]
 struct Figures {
     cases: u64,
@@ -369,13 +400,7 @@ fn binary_case(text: &str, name: &str, dir: &Path, verdict: Verdict, fig: &mut F
 
 /// Runs `cases` cases (or until `deadline`) from `seed`; returns the figures.
 fn fuzz(seed: u64, cases: u64, deadline: Option<Duration>) -> Figures {
-    let bases: Vec<String> = BASES
-        .iter()
-        .map(|b| {
-            std::fs::read_to_string(workspace().join(format!("scenarios/paper/{b}.toml")))
-                .expect("paper scenario")
-        })
-        .collect();
+    let bases = bases();
     let dir = std::env::temp_dir().join(format!("pickup-fuzz-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("fuzz dir");
     // The watchdog: the case being run and when it started (ms since `start`).
@@ -403,8 +428,8 @@ fn fuzz(seed: u64, cases: u64, deadline: Option<Duration>) -> Figures {
             break;
         }
         let b = mutate::below(&mut rng, bases.len());
-        let (text, kinds) = mutate::mutated(&mut rng, &bases[b]);
-        let name = format!("case{case}-{}", BASES[b]);
+        let (text, kinds) = mutate::mutated(&mut rng, &bases[b].1);
+        let name = format!("case{case}-{}", bases[b].0);
         if let Ok(mut c) = current.lock() {
             *c = format!("{name} {kinds:?}\n{text}");
         }
@@ -447,7 +472,7 @@ fn fuzz(seed: u64, cases: u64, deadline: Option<Duration>) -> Figures {
         if let Some(first) = fig.findings.get_mut(before) {
             first.push_str(&format!(
                 "\n--- mutations {kinds:?} of {}:\n{text}",
-                BASES[b]
+                bases[b].0
             ));
         }
     }
@@ -516,6 +541,27 @@ fn fuzz_loader_and_plan_seeded_and_bounded() {
     check(&fig, start.elapsed());
     // The mutations reach every outcome: files the loader rejects and plans that verify.
     assert!(fig.parse_errors > 0 && fig.plans.get("verified").copied().unwrap_or(0) > 0);
+}
+
+/// Cases the long runs found, kept as files: each runs within [`RUN_LIMIT`] with no
+/// finding, and keeps its verdict.
+#[test]
+fn the_long_runs_findings_stay_fixed() {
+    let cases = [(
+        "seed3-case2409",
+        include_str!("regressions/seed3-case2409.toml"),
+        "verification-failed",
+    )];
+    for (name, text, verdict) in cases {
+        let mut fig = Figures::default();
+        let t0 = Instant::now();
+        let _ = library_case(text, name, &mut fig);
+        let took = t0.elapsed();
+        assert!(fig.findings.is_empty(), "{name}: {:?}", fig.findings);
+        assert!(took < RUN_LIMIT, "{name} took {took:?}");
+        // The halvings' budget leaves a doubt a doubt: the self-contact still fails.
+        assert_eq!(fig.plans.get(verdict), Some(&1), "{name}: {:?}", fig.plans);
+    }
 }
 
 /// The long run: `PICKUP_FUZZ_SECONDS` (default 600) of cases from `PICKUP_FUZZ_SEED`.
