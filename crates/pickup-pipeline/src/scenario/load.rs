@@ -55,6 +55,10 @@ pub mod bounds {
     pub const LENGTH_M: f64 = 1.0e4;
     /// Largest link capsule radius (m).
     pub const LINK_RADIUS_M: f64 = 1.0;
+    /// Largest magnitude of a fixed angle (the tool's pitch and yaw, a D-H link's alpha
+    /// and offset), rad: one turn. Beyond it the angle says nothing a smaller one does not,
+    /// and near `f64::MAX` nothing at all (its remainder modulo a turn is lost).
+    pub const ANGLE_RAD: f64 = std::f64::consts::TAU;
     /// Largest duration search range end (s).
     pub const TIME_RANGE_S: f64 = 3600.0;
     /// Most oracle calls of one GA run, `population * (generations + 1)`.
@@ -177,6 +181,8 @@ const COORD: Limit = Magnitude(bounds::LENGTH_M);
 const SIZE: Limit = PositiveUpTo(bounds::LENGTH_M);
 /// A probability.
 const PROB: Limit = Between(0.0, 1.0);
+/// A fixed angle: within one turn.
+const TURN: Limit = Magnitude(bounds::ANGLE_RAD);
 
 /// `path.key`, quoting a key that is not bare (`a.""`, `a."x y"`).
 fn join(path: &str, key: &str) -> String {
@@ -895,10 +901,10 @@ fn chain(r: &mut Reader<'_, '_>) -> (Option<RobotModel>, Option<usize>) {
 
 fn joint(l: &mut Reader<'_, '_>) -> Joint {
     let mut j = Joint::revolute(0.0, 0.0, 0.0);
-    l.num("alpha", (Angle, Any), &mut j.alpha);
+    l.num("alpha", (Angle, TURN), &mut j.alpha);
     l.num("a", (Length, COORD), &mut j.a);
     l.num("d", (Length, COORD), &mut j.d);
-    l.num("offset", (Angle, Any), &mut j.offset);
+    l.num("offset", (Angle, TURN), &mut j.offset);
     let valid = l.num("min", (Angle, Any), &mut j.min) & l.num("max", (Angle, Any), &mut j.max);
     if valid && j.min > j.max {
         let (min, max) = (l.l.file(j.min, Angle), l.l.file(j.max, Angle));
@@ -930,8 +936,8 @@ fn task(t: &mut Reader<'_, '_>, given: bool) -> TaskSpec {
     t.choice("branch", BranchChoice::ALL, &mut task.branch);
     if let Some(mut tool) = t.table("tool") {
         let s = &mut task.tool;
-        tool.num("pitch", (Angle, Any), &mut s.pitch);
-        tool.num("yaw", (Angle, Any), &mut s.yaw);
+        tool.num("pitch", (Angle, TURN), &mut s.pitch);
+        tool.num("yaw", (Angle, TURN), &mut s.yaw);
         tool.choice("approach", APPROACHES, &mut s.constrain_approach);
         tool.leaf("hold", &mut s.hold);
     }

@@ -16,6 +16,33 @@ fn problems(src: &str) -> Vec<Diagnostic> {
 }
 
 #[test]
+fn an_angle_beyond_one_turn_is_an_error_at_its_key() {
+    // Found by the long fuzz run (seed 3): a tool pitch of -1e308 deg planned a 4094-point
+    // path for 59 s; its remainder modulo a turn is lost.
+    let base = include_str!("../../../../scenarios/paper/general-obstacle.toml");
+    let src = base.replace(
+        "tool = { pitch = 0, yaw = 0 }",
+        "tool = { pitch = -1e308, yaw = 400 }",
+    );
+    assert_ne!(src, base, "the premise: the tool line is there");
+    let ps = problems(&src);
+    for (key, needle) in [
+        ("task.tool.pitch", "must be within ±360, found -1e308"),
+        ("task.tool.yaw", "must be within ±360, found 400"),
+    ] {
+        let p = ps.iter().find(|p| p.key == key);
+        let p = p.unwrap_or_else(|| panic!("no problem for {key}: {ps:#?}"));
+        assert!(p.message.contains(needle), "{p}");
+    }
+    // One turn itself is fine.
+    let turn = base.replace(
+        "tool = { pitch = 0, yaw = 0 }",
+        "tool = { pitch = -360, yaw = 360 }",
+    );
+    assert!(parse(&turn, "test.toml", "test").is_ok());
+}
+
+#[test]
 fn paper_scenario_converts_to_si() {
     let s = parse(GENERAL, "general-obstacle.toml", "x").expect("valid");
     assert_eq!(s.name, "general-obstacle");
