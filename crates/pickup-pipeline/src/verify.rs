@@ -23,7 +23,7 @@
 //!   its (sound) bound, so the verdict can only grow more cautious, never wrong. An arm
 //!   that touches something at exactly the requirement over a long stretch would otherwise
 //!   take `2^MAX_REFINE_DEPTH` poses per sample interval (a fuzz case, the paper arm folded
-//!   onto itself with `link_radius = 0`: 11.7 s of verification). The obstacle channels
+//!   onto itself with `link_radius = 0`: a plan of 11.7 s, nine tenths of it here). The obstacle channels
 //!   (tool, arm) and the body channels (ground, self) are certified in two separate passes,
 //!   so that halvings one needs do not change the other's samples.
 
