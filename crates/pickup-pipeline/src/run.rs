@@ -642,6 +642,17 @@ fn execute(
 /// A densified tool path (m) and its joints (rad), one configuration per point.
 type Densified = (Vec<DVec3>, Vec<Vec<f64>>);
 
+/// The first IK start's failure on the tool path: its timed result, or its densified path
+/// when that must collide and was not timed ([`passes_through_a_collision`]). One per plan,
+/// so its size does not matter.
+#[allow(clippy::large_enum_variant)]
+enum FirstFailure<'s> {
+    /// The start was timed (or failed before timing).
+    Timed(Result<Attempt, PipelineError>),
+    /// The start's path must collide; it is timed only to report the failure.
+    Doomed(&'s IkStart, Densified),
+}
+
 /// The first half of [`execute`]: the planned tool path without repeated points, densified
 /// for `tolerance` (m) on `start` ([`densify`]), and its joints.
 fn densify_plan(
@@ -1949,12 +1960,11 @@ fn plan_with(
         });
     }
     let planner_run = verticals.wrap(scenario, planner_run);
-    let mut first: Option<Result<Attempt, PipelineError>> = None;
+    // The first start's failure, reported if nothing verifies.
+    let mut first: Option<FirstFailure<'_>> = None;
     // Whole-arm replanning helps only where the arm met something.
     let mut collided = false;
     let mut past_range: Vec<(&IkStart, Pass)> = Vec::new();
-    // The first start, when its path must collide: timed only to report the failure.
-    let mut first_doomed: Option<(&IkStart, Densified)> = None;
     let strict = scenario.planner.path_tolerance.is_some();
     let execute_tool_path = |start: &IkStart, densified| {
         execute_densified(
@@ -1983,8 +1993,8 @@ fn plan_with(
             && passes_through_a_collision(scenario, &model, joints, strict)
         {
             collided = true;
-            if first.is_none() && first_doomed.is_none() {
-                first_doomed = densified.ok().map(|d| (start, d));
+            if first.is_none() {
+                first = densified.ok().map(|d| FirstFailure::Doomed(start, d));
             }
             continue;
         }
@@ -2001,9 +2011,7 @@ fn plan_with(
                 collided |= other
                     .as_ref()
                     .is_ok_and(|a| !a.verification.collision_free());
-                if first_doomed.is_none() {
-                    first.get_or_insert(other);
-                }
+                first.get_or_insert(FirstFailure::Timed(other));
             }
         }
     }
@@ -2075,7 +2083,10 @@ fn plan_with(
     // tool path: those keep the tool-only result); a custom chain, whenever its tool-only
     // motion collided or its path had no IK solution. Not for a tour leg's vertical parts
     // (the route plans between the ends' configurations, not through the raised points).
-    let ik_failed = matches!(first, Some(Err(PipelineError::Unreachable { .. })));
+    let ik_failed = matches!(
+        first,
+        Some(FirstFailure::Timed(Err(PipelineError::Unreachable { .. })))
+    );
     let joint_route = verticals.none()
         && match robot.pitch_yaw() {
             Some(_) => collided && tool_space_ran,
@@ -2111,11 +2122,11 @@ fn plan_with(
             }
         }
     }
-    // The first start's failure is the one to report (a later start's failure, recorded
-    // while the first was not timed, gives way to it).
-    if let Some((start, densified)) = first_doomed {
-        first = Some(execute_tool_path(start, densified));
-    }
+    // The first start's failure is the one to report, timed now if it was skipped.
+    let first = first.map(|f| match f {
+        FirstFailure::Timed(result) => result,
+        FirstFailure::Doomed(start, densified) => execute_tool_path(start, densified),
+    });
     match first {
         Some(result) => result.map(|a| finish(a, PlannerUsed::ToolPoint(scenario.planner.method))),
         // `starts` always holds at least one start; an empty list would be the file's.
