@@ -42,7 +42,7 @@ impl SegmentOracle {
     #[must_use]
     pub fn feasible_between(&self, from: f64, to: f64, encoding: &cosine_ga::Encoding) -> bool {
         let (lo, hi) = (from.min(to), from.max(to));
-        let ok = |h: f64| self.limit_ratio(h) <= 1.0 + LIMIT_SLACK;
+        let ok = |h: f64| verdict(self.limit_ratio(h)).is_feasible();
         if !(ok(lo) && ok(hi)) {
             return false;
         }
