@@ -134,9 +134,7 @@ fn out_writes_every_file_whole() {
         out.to_str().expect("utf-8"),
     ]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).expect("json"))
-            .expect("valid json");
+    let json = report_json(&out);
     for key in [
         "scenario",
         "units",

@@ -514,9 +514,7 @@ fn a_smooth_motion_reports_its_knots_the_lower_bound_and_the_ratio() {
     let out = temp_dir("smooth-outputs-out").join("r");
     let r = pickup(&["plan", &file, "--out", out.to_str().expect("utf-8")]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let j: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).expect("json"))
-            .expect("JSON");
+    let j = report_json(&out);
     assert_eq!(j["motion"], "smooth");
     let spline = &j["spline"];
     let (times, durations) = (vec_f(&spline["knot_times"]), vec_f(&spline["durations"]));

@@ -52,6 +52,12 @@ pub(crate) fn scenario_file(name: &str, text: &str) -> String {
     path.display().to_string()
 }
 
+/// The `report.json` that `plan --out` or `tour --out` wrote into `out`.
+pub(crate) fn report_json(out: &std::path::Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(out.join("report.json")).expect("report.json");
+    serde_json::from_str(&text).expect("valid JSON")
+}
+
 pub(crate) fn f(v: &serde_json::Value) -> f64 {
     v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
 }

@@ -151,9 +151,7 @@ fn a_tours_legs_name_the_motion_that_ran_and_why() {
     let out = temp_dir("tour-six-joint-optimal-out");
     let r = pickup(&["tour", &file, "--out", out.to_str().expect("utf-8")]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).expect("report"))
-            .expect("json");
+    let report = report_json(&out);
     assert_eq!(report["motion"], "optimal");
     let legs = report["legs"].as_array().expect("legs");
     let mut moving = Vec::new();
@@ -360,9 +358,7 @@ fn joined_trajectory_is_verified_at_every_sample() {
     let out = dir.join("out");
     let r = pickup(&["tour", &file, "--out", out.to_str().expect("utf-8")]);
     assert_eq!(r.code, 0, "{}", r.stderr);
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).expect("json"))
-            .expect("json");
+    let report = report_json(&out);
     assert_eq!(report["verification"]["verified"], true);
     assert_eq!(report["status"], "verified");
     // The legs into the basket run the basket -> ball plans backwards: the checks below
