@@ -189,6 +189,12 @@ pub struct IntervalSpec<const N: usize> {
     pub lipschitz: f64,
     /// Most halvings of the interval (clamped to [`MAX_DEPTH_CAP`]).
     pub max_depth: u32,
+    /// Stop at the first sub-interval whose bound stays below a channel's margin (at the
+    /// depth limit, or where the bound is conclusive): the interval is then not clear
+    /// whatever the rest holds, so a yes-or-no check (a planner's edge) needs no more, and
+    /// each result covers only the part examined up to there. False: every sub-interval
+    /// is examined, for a bound over the whole interval (what a verification reports).
+    pub stop_at_failure: bool,
 }
 
 /// One channel's result of [`certify_interval`].
@@ -221,7 +227,9 @@ fn sane(c: f64) -> f64 {
 /// halvings; at the limit, or when `probe` returns `None`, the bound stands as it is (it
 /// is sound, only not conclusive). Each channel's result is the smallest bound and the
 /// smallest sample (the first in parameter order among equal ones, the earlier end of a
-/// tie) over the sub-intervals.
+/// tie) over the sub-intervals (those up to the first failing one with
+/// [`IntervalSpec::stop_at_failure`]: a clearance exactly on the margin then costs
+/// `max_depth` probes, not `2^max_depth - 1`).
 ///
 /// # Errors
 /// The first error `probe` returns.
@@ -238,6 +246,8 @@ pub fn certify_interval<T: Copy, E, const N: usize>(
     Ok(out.map(|c| c.expect("every channel is recorded at least once")))
 }
 
+/// Halves `a`-`b` into `out`; `Ok(false)` when [`IntervalSpec::stop_at_failure`] ends the
+/// examination (a channel's bound is below its margin).
 fn halve<T: Copy, E, const N: usize>(
     a: &Sample<T, N>,
     b: &Sample<T, N>,
@@ -246,7 +256,7 @@ fn halve<T: Copy, E, const N: usize>(
     travel: &mut dyn FnMut(f64, f64) -> f64,
     probe: &mut dyn FnMut(f64) -> Result<Option<Sample<T, N>>, E>,
     out: &mut [Option<Certificate<T>>; N],
-) -> Result<(), E> {
+) -> Result<bool, E> {
     let reach = spec.lipschitz * travel(a.t, b.t);
     let bounds: [f64; N] = std::array::from_fn(|k| {
         0.5 * (sane(a.readings[k].clearance) + sane(b.readings[k].clearance) - reach)
@@ -258,7 +268,9 @@ fn halve<T: Copy, E, const N: usize>(
     if inconclusive && depth_left > 0 {
         let t = 0.5 * (a.t + b.t);
         if let Some(m) = probe(t)? {
-            halve(a, &m, spec, depth_left - 1, travel, probe, out)?;
+            if !halve(a, &m, spec, depth_left - 1, travel, probe, out)? {
+                return Ok(false);
+            }
             return halve(&m, b, spec, depth_left - 1, travel, probe, out);
         }
     }
@@ -281,7 +293,7 @@ fn halve<T: Copy, E, const N: usize>(
         slot.lower_bound = slot.lower_bound.min(bound);
         slot.clear = slot.lower_bound >= spec.margins[k];
     }
-    Ok(())
+    Ok(!spec.stop_at_failure || out.iter().flatten().all(|c| c.clear))
 }
 
 /// The certificate of a point moving along a straight edge, from [`certify_segment`].
@@ -290,7 +302,7 @@ pub struct SegmentCertificate {
     /// True when the whole edge is certified to keep the margin.
     pub clear: bool,
     /// Certified lower bound of the distance over the part of the edge examined, m (the
-    /// whole edge when `clear`; up to the first failing sub-interval otherwise).
+    /// whole edge when `clear`; up to the first failing piece otherwise).
     pub lower_bound: f64,
     /// Smallest distance sampled on the part examined, m.
     pub minimum: f64,
@@ -304,7 +316,9 @@ pub struct SegmentCertificate {
 /// The edge is cut into sub-intervals at most `resolution` (m) long (at most
 /// [`MAX_EDGE_SAMPLES`]), each certified by [`certify_interval`] with at most
 /// [`MAX_BISECTION_DEPTH`] halvings; the travel over a fraction `s` of the edge is
-/// `s · |b - a|`. Stops at the first sub-interval that is not certified.
+/// `s · |b - a|`. Stops at the first sub-interval that is not certified, and within it at
+/// its first failing piece ([`IntervalSpec::stop_at_failure`]): a failing edge costs no
+/// more probes than it takes to find where it fails.
 #[must_use]
 pub fn certify_segment(
     distance: &mut dyn FnMut(DVec3) -> f64,
@@ -320,6 +334,7 @@ pub fn certify_segment(
         margins: [margin],
         lipschitz,
         max_depth: MAX_BISECTION_DEPTH,
+        stop_at_failure: true,
     };
     let mut travel = |ta: f64, tb: f64| (tb - ta).abs() * len;
     let mut read = |t: f64| Sample {

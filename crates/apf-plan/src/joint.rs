@@ -215,7 +215,8 @@ fn dist(a: &[f64], b: &[f64]) -> f64 {
 /// the clearances `ca`, `cb` (m) at its ends: pieces at most `step` long (at most
 /// [`MAX_EDGE_SAMPLES`]), each certified by [`certify_interval`] with the space's travel
 /// bound and at most `max_depth` halvings (clamped to [`MAX_DEPTH_CAP`]). Stops at the
-/// first piece that is not certified.
+/// first piece that is not certified, and within it at the first failing halving
+/// ([`IntervalSpec::stop_at_failure`]).
 #[must_use]
 pub fn certify_joint_edge(
     space: &dyn ConfigSpace,
@@ -236,6 +237,7 @@ pub fn certify_joint_edge(
         margins: [margin],
         lipschitz: 1.0,
         max_depth: max_depth.min(MAX_DEPTH_CAP),
+        stop_at_failure: true,
     };
     let (mut qa, mut qb) = (Vec::new(), Vec::new());
     let mut travel = |ta: f64, tb: f64| {

@@ -826,6 +826,7 @@ impl ClearanceCheck<'_> {
             margins: [self.required, self.required],
             lipschitz: self.lipschitz,
             max_depth,
+            stop_at_failure: false,
         };
         let [tool, links] =
             certify_interval(a, b, &spec, &mut |ta, tb| self.travel(ta, tb), &mut |t| {
@@ -853,6 +854,7 @@ impl ClearanceCheck<'_> {
             margins: [0.0, 0.0],
             lipschitz: 1.0,
             max_depth,
+            stop_at_failure: false,
         };
         let [ground, own] =
             certify_interval(a, b, &spec, &mut |ta, tb| self.travel(ta, tb), &mut |t| {

@@ -681,6 +681,7 @@ fn interval_certificate_over_time_is_sound_and_reports_where() {
         margins: [0.02, 0.0],
         lipschitz: near.lipschitz().max(far.lipschitz()),
         max_depth: 16,
+        stop_at_failure: false,
     };
     let (ta, tb) = (0.0, std::f64::consts::PI);
     let mut probes = 0usize;
@@ -725,6 +726,7 @@ fn interval_depth_is_capped_and_probe_errors_propagate() {
         margins: [0.005],
         lipschitz: 1.0,
         max_depth: 10,
+        stop_at_failure: false,
     };
     // Near the sphere the first bounds are inconclusive; halving settles them.
     let [c] = certify_interval(
@@ -782,6 +784,93 @@ fn interval_depth_is_capped_and_probe_errors_propagate() {
     )
     .unwrap();
     assert!(!c.clear && c.lower_bound < 0.0);
+}
+
+/// The early stop changes the cost of a failing interval, never a verdict: over random
+/// intervals beside random primitives (some clear, some grazing, some through), the verdict
+/// with `stop_at_failure` is the full examination's, a clear interval's certificate is the
+/// same to the bit (the same probes in the same order), and a failing one never costs
+/// more probes. A clearance exactly on the margin fails after `max_depth` probes where the
+/// full examination takes `2^max_depth - 1`.
+#[test]
+fn stopping_at_the_first_failure_keeps_every_verdict_and_costs_less() {
+    let mut rng = ChaCha8Rng::seed_from_u64(41);
+    let (mut clear, mut failing, mut saved) = (0, 0, 0u64);
+    for _ in 0..CASES {
+        let field = primitive(&mut rng);
+        let (a, b) = (point(&mut rng), point(&mut rng));
+        let margin = 0.05 * unit(&mut rng);
+        let sample = |t: f64| Sample {
+            t,
+            readings: [Reading {
+                clearance: field.distance(a.lerp(b, t)),
+                tag: (),
+            }],
+        };
+        let run = |stop_at_failure: bool| {
+            let spec = IntervalSpec {
+                margins: [margin],
+                lipschitz: field.lipschitz(),
+                max_depth: 12,
+                stop_at_failure,
+            };
+            let mut probes = 0u64;
+            let [c] = certify_interval(
+                &sample(0.0),
+                &sample(1.0),
+                &spec,
+                &mut |ta, tb| (tb - ta).abs() * (b - a).length(),
+                &mut |t| {
+                    probes += 1;
+                    Ok::<_, Infallible>(Some(sample(t)))
+                },
+            )
+            .unwrap();
+            (c, probes)
+        };
+        let ((full, full_probes), (early, early_probes)) = (run(false), run(true));
+        assert_eq!(full.clear, early.clear, "{a} {b} margin {margin}");
+        if full.clear {
+            clear += 1;
+            assert_eq!((full, full_probes), (early, early_probes));
+        } else {
+            failing += 1;
+            assert!(early_probes <= full_probes);
+            assert!(early.lower_bound < margin);
+            saved += full_probes - early_probes;
+        }
+    }
+    assert!(
+        clear > 0 && failing > 0 && saved > 0,
+        "{clear} {failing} {saved}"
+    );
+
+    let flat = |t: f64| Sample {
+        t,
+        readings: [Reading {
+            clearance: 0.005,
+            tag: (),
+        }],
+    };
+    let mut probes = 0u32;
+    let [c] = certify_interval(
+        &flat(-1.0),
+        &flat(1.0),
+        &IntervalSpec {
+            margins: [0.005],
+            lipschitz: 1.0,
+            max_depth: 10,
+            stop_at_failure: true,
+        },
+        &mut |a, b| (b - a).abs(),
+        &mut |t| {
+            probes += 1;
+            Ok::<_, Infallible>(Some(flat(t)))
+        },
+    )
+    .unwrap();
+    assert_eq!(probes, 10);
+    assert!(!c.clear && c.lower_bound < 0.005);
 }
 
 #[test]

@@ -547,11 +547,21 @@ fn fuzz_loader_and_plan_seeded_and_bounded() {
 /// finding, and keeps its verdict.
 #[test]
 fn the_long_runs_findings_stay_fixed() {
-    let cases = [(
-        "seed3-case2409",
-        include_str!("regressions/seed3-case2409.toml"),
-        "verification-failed",
-    )];
+    let cases = [
+        (
+            "seed3-case2409",
+            include_str!("regressions/seed3-case2409.toml"),
+            // The halvings' budget leaves a doubt a doubt: the self-contact still fails.
+            "verification-failed",
+        ),
+        (
+            "seed3-case15102",
+            include_str!("regressions/seed3-case15102.toml"),
+            // The early stop of failing edges changes no verdict: the joint-space route
+            // from the one start configuration clear of the arm itself verifies.
+            "verified",
+        ),
+    ];
     for (name, text, verdict) in cases {
         let mut fig = Figures::default();
         let t0 = Instant::now();
@@ -559,7 +569,6 @@ fn the_long_runs_findings_stay_fixed() {
         let took = t0.elapsed();
         assert!(fig.findings.is_empty(), "{name}: {:?}", fig.findings);
         assert!(took < RUN_LIMIT, "{name} took {took:?}");
-        // The halvings' budget leaves a doubt a doubt: the self-contact still fails.
         assert_eq!(fig.plans.get(verdict), Some(&1), "{name}: {:?}", fig.plans);
     }
 }
