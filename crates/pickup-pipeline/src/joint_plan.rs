@@ -322,6 +322,8 @@ pub struct JointSearch {
     /// ([`apf_plan::JointStats::time_limited`]): the result then depends on the machine's
     /// speed.
     pub time_limited: bool,
+    /// Wall-clock time of all the runs tried, s.
+    pub planning_time_s: f64,
 }
 
 /// Plans a whole-arm motion in joint space from one of `starts` to one of `goals` (end
@@ -331,9 +333,9 @@ pub struct JointSearch {
 /// [`JOINT_MAX_DEPTH`], greedy and then [`JOINT_SMOOTHING_ROUNDS`] random certified
 /// shortcuts; margin [`JOINT_MARGIN`] or half the ends' clearance, beyond the requirement the
 /// clearance holds), seeded from `seed` (the pair's rank added). The iteration and smoothing
-/// budgets stop each run (deterministic); `time_budget_s` (s) per pair is only the
-/// wall-clock safety net. Returns the first run that reaches its goal, and whether the clock
-/// stopped any run.
+/// budgets stop each run (deterministic); `time_budget_s` (s) is only the wall-clock safety
+/// net, shared by the pairs' runs (each gets what the earlier ones left). Returns the first
+/// run that reaches its goal, whether the clock stopped any run, and their time.
 ///
 /// # Errors
 /// [`PlanError`] for end configurations the planner rejects (wrong length, outside the joint
@@ -416,6 +418,7 @@ fn plan_pairs(
             .then_with(|| gap(a.1, a.2).total_cmp(&gap(b.1, b.2)))
     });
     let mut time_limited = false;
+    let mut spent = 0.0;
     for (rank, (space, start, goal)) in pairs.into_iter().take(MAX_END_PAIRS).enumerate() {
         let (start, goal) = (space.to_coordinates(start), space.to_coordinates(goal));
         let ends = space.clearance(&start).min(space.clearance(&goal));
@@ -427,7 +430,7 @@ fn plan_pairs(
         let planner = RrtConnect::new(RrtConnectOptions {
             seed: seed.wrapping_add(rank as u64),
             max_iterations: JOINT_MAX_ITERATIONS,
-            time_budget_s,
+            time_budget_s: (time_budget_s - spent).max(0.0),
             step: JOINT_STEP,
             margin,
             max_depth: JOINT_MAX_DEPTH,
@@ -436,17 +439,20 @@ fn plan_pairs(
         })?;
         let mut plan = planner.plan(space, &start, &goal)?;
         time_limited |= plan.stats.time_limited;
+        spent += plan.stats.planning_time_s;
         if plan.status.is_reached() {
             plan.path = plan.path.iter().map(|u| space.to_angles(u)).collect();
             return Ok(JointSearch {
                 plan: Some(plan),
                 time_limited,
+                planning_time_s: spent,
             });
         }
     }
     Ok(JointSearch {
         plan: None,
         time_limited,
+        planning_time_s: spent,
     })
 }
 

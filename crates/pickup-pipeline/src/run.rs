@@ -4,7 +4,7 @@
 use std::cell::Cell;
 
 use apf_plan::{
-    Apf, ConfigSpace, Cuboid, Cylinder, DistanceField, Mode, Plan, PlanError, Planner,
+    Apf, ApfOptions, ConfigSpace, Cuboid, Cylinder, DistanceField, Mode, Plan, PlanError, Planner,
     Problem as PlanProblem, RrtStar, RrtStarOptions, Sphere,
 };
 use dh_kin::{Branch, Elbow, PitchYawArm, PitchYawTarget, Shoulder};
@@ -1294,7 +1294,7 @@ fn faster_held_route(
     tolerance: f64,
     verticals: Verticals,
     outcome: &Outcome,
-    clock_fired: &Cell<bool>,
+    clock: &PlannerClock,
 ) -> Option<Attempt> {
     if scenario.timing.motion != Motion::Optimal
         || !verticals.none()
@@ -1337,7 +1337,7 @@ fn faster_held_route(
             &ends,
             true,
             seed,
-            clock_fired,
+            clock,
             MAX_CORNER_ROUNDS,
         ) else {
             continue;
@@ -1348,6 +1348,44 @@ fn faster_held_route(
         }
     }
     best
+}
+
+/// The wall-clock safety net of one plan's planner runs (`planner.time_limit`, s): the runs
+/// share it (the tool-point planner, the whole-arm replans, the joint-space searches and
+/// their pairs of ends, the route comparison), each stopping once the earlier ones have
+/// spent it, so a plan's planning takes about the limit at most, not the limit times its
+/// number of runs. It also records whether it stopped any run.
+struct PlannerClock {
+    /// What is left, s (negative once overspent: each run stops only at its next check).
+    left: Cell<f64>,
+    /// True once it stopped a run.
+    fired: Cell<bool>,
+}
+
+impl PlannerClock {
+    /// A clock with `limit_s` (s) to spend.
+    fn new(limit_s: f64) -> Self {
+        Self {
+            left: Cell::new(limit_s),
+            fired: Cell::new(false),
+        }
+    }
+
+    /// The safety net of the next run, s (>= 0).
+    fn left(&self) -> f64 {
+        self.left.get().max(0.0)
+    }
+
+    /// Spends a run's `seconds`; `fired`: its safety net stopped it.
+    fn spend(&self, seconds: f64, fired: bool) {
+        self.left.set(self.left.get() - seconds);
+        self.fired.set(self.fired.get() | fired);
+    }
+
+    /// True when it stopped any run.
+    fn fired(&self) -> bool {
+        self.fired.get()
+    }
 }
 
 /// The start and the goal configurations the joint-space route may take
@@ -1370,8 +1408,8 @@ fn joint_route_ends(candidates: &EndCandidates<'_>, model: &ArmModel<'_>) -> End
 /// no run reaches the goal; `ends` are the allowed end configurations
 /// ([`joint_route_ends`]). With `hold`, the run searches only the configurations that keep
 /// the tool's orientation ([`plan_held_joint_space`] with [`tool_couplings`] of each start).
-/// `seed` seeds the search (`planner.rrt.seed` on the route itself). `time_limited` is set
-/// when the wall-clock safety net stopped a run. `corner_rounds`: [`execute_joints`]
+/// `seed` seeds the search (`planner.rrt.seed` on the route itself); its runs take their
+/// safety net from the plan's `clock` and spend it. `corner_rounds`: [`execute_joints`]
 /// ([`MAX_CORNER_ROUNDS`] on every route).
 #[allow(clippy::too_many_arguments)]
 fn plan_joint_route(
@@ -1383,11 +1421,10 @@ fn plan_joint_route(
     (starts, goals): &Ends,
     hold: bool,
     seed: u64,
-    time_limited: &Cell<bool>,
+    clock: &PlannerClock,
     corner_rounds: usize,
 ) -> Result<Option<Attempt>, PipelineError> {
     let space = ArmSpace::new(model);
-    let rrt = &scenario.planner.rrt;
     // End pairs are tried fastest first: by their rest-to-rest time bound under all the
     // limits (the chain study: 58 verified plans of 60 against 56 nearest first in the arm's
     // metric; docs/PLANNERS.md).
@@ -1403,13 +1440,13 @@ fn plan_joint_route(
             starts,
             goals,
             seed,
-            rrt.time_budget_s,
+            clock.left(),
             rank,
         )?
     } else {
-        plan_joint_space(&space, starts, goals, seed, rrt.time_budget_s, rank)?
+        plan_joint_space(&space, starts, goals, seed, clock.left(), rank)?
     };
-    time_limited.set(time_limited.get() | search.time_limited);
+    clock.spend(search.planning_time_s, search.time_limited);
     let Some(plan) = search.plan else {
         return Ok(None);
     };
@@ -1457,12 +1494,13 @@ pub const ARM_RETRY_TOLERANCE_DIVISOR: f64 = 4.0;
 /// planar mode walks in space here (a planar walk's shadow over z-levels costs the field's
 /// Lipschitz constant times the level spacing in margin, too much for these fields).
 /// `None` when the region cannot be built (an end near the base axis or the stretch).
+/// `budget_s`: the run's wall-clock safety net (s), what the plan's runs have left.
 fn plan_whole_arm(
     scenario: &Scenario,
     arm: &PitchYawArm,
     model: &ArmModel<'_>,
-    branch: Branch,
-    method: PlannerMethod,
+    (branch, method): (Branch, PlannerMethod),
+    budget_s: f64,
 ) -> Result<Option<PlannerRun>, PlanError> {
     let tool = scenario.task.tool;
     let Ok(space) = ToolSpaceArm::new(
@@ -1478,17 +1516,27 @@ fn plan_whole_arm(
     let refs: Vec<&dyn DistanceField> = fields.iter().map(|f| f as &dyn DistanceField).collect();
     let problem = PlanProblem::new(scenario.task.start, scenario.task.goal, &refs)
         .with_clearance(scenario.planner.clearance)?;
+    let rrt = RrtStarOptions {
+        time_budget_s: budget_s,
+        ..scenario.planner.rrt
+    };
     let planner: Box<dyn Planner> = match scenario.planner.apf(method) {
-        Some(options) => Box::new(Apf::new(options.with_mode(Mode::Spatial))?),
+        Some(options) => Box::new(Apf::new(
+            ApfOptions {
+                time_budget_s: budget_s,
+                ..*options
+            }
+            .with_mode(Mode::Spatial),
+        )?),
         // The fallback after another planner stops at its first path (shortcut as
         // configured): a feasible whole-arm path quickly rather than a refined one.
         None if scenario.planner.method != PlannerMethod::RrtStar => {
             Box::new(RrtStar::new(RrtStarOptions {
                 stop_at_first: true,
-                ..scenario.planner.rrt
+                ..rrt
             })?)
         }
-        None => Box::new(RrtStar::new(scenario.planner.rrt)?),
+        None => Box::new(RrtStar::new(rrt)?),
     };
     let plan = planner.plan(&problem)?;
     // The tool path's clearance to the obstacles, as for a tool-only run (the whole arm's
@@ -1834,14 +1882,15 @@ fn plan_with(
             diagnostics: problems,
         }));
     }
-    // Set when the wall-clock safety net stopped any planner run of this leg: the outcome
-    // then depends on the machine's speed (reported as the winning run's `time_limited`).
-    let clock_fired = Cell::new(false);
+    // The safety net all of this leg's planner runs share; it says whether it stopped any of
+    // them: the outcome then depends on the machine's speed (reported as the winning run's
+    // `time_limited`).
+    let clock = PlannerClock::new(scenario.planner.rrt.time_budget_s);
     let finish = |mut a: Attempt, planner_used: PlannerUsed| Outcome {
         scenario: scenario.clone(),
         robot: robot.clone(),
         planner: {
-            a.planner.plan.stats.time_limited |= clock_fired.get();
+            a.planner.plan.stats.time_limited |= clock.fired();
             a.planner
         },
         path: a.path,
@@ -1891,14 +1940,7 @@ fn plan_with(
     let conclude = |a: Attempt, used: PlannerUsed| -> Outcome {
         let outcome = finish(a, used);
         let context = (scenario, &robot, spec, &model);
-        match faster_held_route(
-            context,
-            &candidates,
-            tolerance,
-            verticals,
-            &outcome,
-            &clock_fired,
-        ) {
+        match faster_held_route(context, &candidates, tolerance, verticals, &outcome, &clock) {
             Some(b) => Outcome {
                 replaced: Some(ReplacedRoute {
                     planner_used: used,
@@ -1909,7 +1951,7 @@ fn plan_with(
             None => {
                 // The comparison's searches count for the clock's flag too.
                 let mut outcome = outcome;
-                outcome.planner.plan.stats.time_limited |= clock_fired.get();
+                outcome.planner.plan.stats.time_limited |= clock.fired();
                 outcome
             }
         }
@@ -1942,7 +1984,8 @@ fn plan_with(
         }
     }
     let planner_run = run_planner_among(&raised, scenario.planner.method, &refs)?;
-    clock_fired.set(planner_run.plan.stats.time_limited);
+    let stats = &planner_run.plan.stats;
+    clock.spend(stats.planning_time_s, stats.time_limited);
     if !planner_run.plan.status.is_reached() {
         let stop = planner_run
             .plan
@@ -2035,11 +2078,13 @@ fn plan_with(
             for &method in &methods {
                 // A replan that cannot start (no region, or an end its fields reject) leaves
                 // the tool-only result standing: the input was valid for that.
-                let Ok(Some(run)) = plan_whole_arm(&raised, arm, &model, *branch, method) else {
+                let budget = clock.left();
+                let Ok(Some(run)) = plan_whole_arm(&raised, arm, &model, (*branch, method), budget)
+                else {
                     break;
                 };
                 tool_space_ran = true;
-                clock_fired.set(clock_fired.get() | run.plan.stats.time_limited);
+                clock.spend(run.plan.stats.planning_time_s, run.plan.stats.time_limited);
                 if !run.plan.status.is_reached() {
                     continue;
                 }
@@ -2114,7 +2159,7 @@ fn plan_with(
                 &ends,
                 hold,
                 seed,
-                &clock_fired,
+                &clock,
                 MAX_CORNER_ROUNDS,
             ) && a.verified()
             {

@@ -79,7 +79,7 @@ fn joint_route(corner_rounds: usize) -> (Attempt, Attempt) {
             &ends,
             false,
             s.planner.rrt.seed,
-            &Cell::new(false),
+            &PlannerClock::new(s.planner.rrt.time_budget_s),
             corner_rounds,
         )
         .expect("plans")
@@ -252,4 +252,29 @@ fn a_tool_path_through_a_colliding_configuration_is_not_timed_and_would_have_col
         // The premise: this scene's tool path collides from some start.
         assert!(skipped > 0, "no start of {} was skipped", starts.len());
     });
+}
+
+/// A plan's planner runs share one safety net: each gets what the earlier runs left, none
+/// gets more once it is spent (a run overshoots only to its next check), and a run it
+/// stopped marks the whole plan.
+#[test]
+fn the_planner_runs_of_a_plan_share_one_time_limit() {
+    // Exact: every amount here is a small binary fraction.
+    let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+    let clock = PlannerClock::new(10.0);
+    assert!(same(clock.left(), 10.0));
+    clock.spend(4.0, false);
+    assert!(same(clock.left(), 6.0));
+    assert!(!clock.fired());
+    // The next run stops on what is left, a little past it.
+    clock.spend(6.25, true);
+    assert!(same(clock.left(), 0.0));
+    assert!(clock.fired());
+    // Every later run gets nothing; a run that the clock did not stop leaves it fired.
+    clock.spend(0.5, false);
+    assert!(same(clock.left(), 0.0));
+    assert!(clock.fired());
+    let endless = PlannerClock::new(f64::INFINITY);
+    endless.spend(1e9, false);
+    assert!(same(endless.left(), f64::INFINITY));
 }

@@ -78,7 +78,8 @@ const DEFAULT_SEED: u64 = 1;
 /// RRT* iteration budget when the file gives none: the deterministic bound that ends an
 /// RRT* search (same seed, same path on any machine).
 const DEFAULT_RRT_ITERATIONS: usize = 5000;
-/// Wall-clock safety net of every planner run when the file gives none (s): far beyond what
+/// Wall-clock safety net of a plan's planner runs together when the file gives none (s; the
+/// runs share it, `run::plan`): far beyond what
 /// the deterministic budgets (steps, iterations) take on the project's scenarios, so that it
 /// fires only on pathological input; a run it stops is reported as depending on the
 /// machine's speed (`apf_plan::Stats::time_limited`).
