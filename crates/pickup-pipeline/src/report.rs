@@ -300,8 +300,9 @@ pub struct JsonSegment {
     pub ga_joint_times: Vec<f64>,
     /// Oracle calls on this segment, GA and refinement (0 for the exact method).
     pub oracle_calls: u64,
-    /// Via motion with a GA method: the GA's duration did not run, the segment lasts its
-    /// exact duration ([`crate::timing::SegmentTiming::ga_missed`]); absent otherwise.
+    /// A GA method's duration did not run (rest-to-rest: the exact duration lies past the
+    /// GA's range; via: see the timing's docs), the segment lasts its exact duration
+    /// ([`crate::timing::SegmentTiming::ga_missed`]); absent otherwise.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub ga_missed: bool,
 }

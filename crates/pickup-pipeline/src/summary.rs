@@ -400,7 +400,7 @@ pub fn baseline_line(o: &Outcome) -> String {
     }
 }
 
-/// Via-point motion timed by a GA: the segments whose GA duration did not run
+/// A motion timed by a GA: the segments whose GA duration did not run
 /// ([`crate::timing::SegmentTiming::ga_missed`]), and why; `None` where every one ran.
 fn ga_missed_line(o: &Outcome) -> Option<String> {
     let missed = o.timing.ga_missed();
@@ -409,6 +409,19 @@ fn ga_missed_line(o: &Outcome) -> Option<String> {
     }
     let encoding = &o.scenario.timing.ga.encoding;
     let labels: Vec<String> = missed.iter().map(|&i| segment_label(i)).collect();
+    let rest_to_rest = o.timing.velocities.iter().flatten().all(|&v| v == 0.0);
+    if rest_to_rest {
+        return Some(format!(
+            "the GA's range [{}, {}] s (`timing.time_range`) ends below the exact rest-to-rest \
+             duration of {} of {} segment(s) ({}): no duration it can encode is feasible there, \
+             so those segments last their exact durations",
+            display::time_value(encoding.t0),
+            display::time_value(encoding.tf),
+            missed.len(),
+            o.timing.segments.len(),
+            labels.join(", "),
+        ));
+    }
     Some(format!(
         "via: the GA's duration did not run on {} of {} segment(s) ({}): it lay past durations \
          that break the via velocities (found for the exact durations, whose window of feasible \

@@ -169,11 +169,15 @@ pub struct SegmentTiming {
     /// The exact optimum of the common duration (s).
     pub exact_duration: f64,
     /// GA runs: one per joint (rest-to-rest), one per segment (via), none (exact); none
-    /// either for a via segment whose GA found no feasible duration in its range (then
+    /// either for a via segment whose GA found no feasible duration in its range, or a
+    /// rest-to-rest segment whose exact duration lies past that range (then
     /// [`SegmentTiming::ga_missed`]).
     pub ga: Vec<GaRun>,
-    /// Via-point motion with a GA method: the GA's duration did not run, and the segment
-    /// lasts its exact duration. The via velocities are found for the exact durations, and
+    /// A GA method's duration did not run, and the segment lasts its exact duration.
+    /// Rest-to-rest motion: the exact duration lies past the GA's range
+    /// (`timing.time_range`), so no duration the GA can encode is feasible (a joint turning
+    /// the long way round its position range between two waypoints). Via-point motion:
+    /// the via velocities are found for the exact durations, and
     /// a longer duration can break them: the quintic's dip between boundary velocities that
     /// stay fixed can exceed the acceleration limit over a band of durations, so the
     /// segment is feasible in a window from its exact duration (which can be narrower than
@@ -419,6 +423,13 @@ fn time_segment(
     let mut ga_missed = false;
     let (joint_times, duration) = match (spec.method, rest) {
         (TimingMethod::Exact, _) => (exact_joint_times.clone(), exact_duration),
+        (_, true) if exact_duration > spec.ga.encoding.tf => {
+            // No duration in the GA's range can move the slowest joint (a rest-to-rest
+            // quintic is feasible from its optimum on, and that lies past the range): the
+            // segment lasts its exact duration (`SegmentTiming::ga_missed`).
+            ga_missed = true;
+            (exact_joint_times.clone(), exact_duration)
+        }
         (_, true) => {
             // The paper: one GA per joint; the segment lasts as long as its slowest joint.
             let mut times = Vec::with_capacity(oracles.len());
@@ -853,6 +864,45 @@ mod tests {
         assert!(seg.ga.is_empty());
         assert_eq!(seg.duration.to_bits(), seg.exact_duration.to_bits());
         assert!(segment.limit_ratio(seg.duration) <= 1.0 + LIMIT_SLACK);
+    }
+
+    #[test]
+    fn a_rest_to_rest_segment_past_the_ga_range_lasts_its_exact_duration() {
+        let text = include_str!("../../../scenarios/paper/general-obstacle.toml");
+        let s = crate::scenario::parse(text, "general-obstacle.toml", "general").expect("valid");
+        let spec = s.timing.clone();
+        assert_eq!(
+            (spec.method, spec.motion),
+            (TimingMethod::CosineGa, Motion::RestToRest)
+        );
+        let tf = spec.ga.encoding.tf;
+        // Joint 1 turns 8 rad at 1 rad/s (15 s at the least, three times the range), joint 2
+        // moves 0.1 rad.
+        let (far, near) = (oracle(8.0), oracle(0.1));
+        let far_time = quintic::rest_to_rest::min_duration(8.0, &far.limits).expect("h");
+        assert!(far_time > 2.0 * tf, "{far_time}");
+        // The premise: the paper's GA alone finds nothing for joint 1 (the old error).
+        assert!(matches!(
+            run_ga(&spec, &far, 0, Some(0), far_time),
+            Err(TimingError::NoFeasibleDuration { .. })
+        ));
+        let (from, to) = ([far.from, near.from], [far.to, near.to]);
+        let seg = time_segment(&spec, 0, &from, &to, &[far.limits, near.limits]).expect("timed");
+        assert!(seg.ga_missed && seg.ga.is_empty(), "{seg:?}");
+        assert_eq!(seg.duration.to_bits(), seg.exact_duration.to_bits());
+        assert!(
+            (seg.duration - far_time).abs() <= 1e-9 * far_time,
+            "{seg:?}"
+        );
+        assert_eq!(seg.joint_times, seg.exact_joint_times);
+        let segment = SegmentOracle {
+            joints: vec![far, near],
+        };
+        assert!(segment.limit_ratio(seg.duration) <= 1.0 + LIMIT_SLACK);
+        // Within the range, the paper's GA times every joint as before.
+        let (from, to) = ([near.from, near.from], [near.to, near.to]);
+        let seg = time_segment(&spec, 0, &from, &to, &[near.limits, near.limits]).expect("timed");
+        assert!(!seg.ga_missed && seg.ga.len() == 2, "{seg:?}");
     }
 
     #[test]

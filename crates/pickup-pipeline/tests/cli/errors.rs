@@ -244,20 +244,55 @@ fn too_many_samples_names_the_key() {
     assert!(r.stderr.contains("output.sample_rate"), "{}", r.stderr);
 }
 
+/// A GA range that ends below a segment's exact rest-to-rest duration cannot hold a
+/// feasible duration: that segment lasts its exact duration, and the console and
+/// `report.json` say which ones (before, the plan stopped with "widen
+/// `timing.time_range`").
 #[test]
-fn ga_without_a_feasible_duration_says_what_to_change() {
+fn a_ga_range_too_short_for_a_segment_times_it_exactly_and_says_so() {
     let file = scenario_file(
         "range",
         &format!(
             "{BASE}[task]\nstart = [59, 0, 15]\ngoal = [45, 20, 0]\n[timing]\nmotion = \"rest-to-rest\"\ntime_range = [0, 0.5]\n"
         ),
     );
-    let r = pickup(&["plan", &file]);
-    assert_eq!(r.code, 1, "{}", r.stderr);
+    let r = pickup(&["plan", &file, "--json"]);
+    assert_eq!(r.code, 0, "{}", r.stderr);
+    let report: serde_json::Value = serde_json::from_str(&r.stdout).expect("json");
+    let segments = report["segments"].as_array().expect("segments");
+    let missed: Vec<&serde_json::Value> = segments
+        .iter()
+        .filter(|s| s["ga_missed"] == serde_json::Value::Bool(true))
+        .collect();
     assert!(
-        r.stderr.contains("no feasible duration") && r.stderr.contains("widen `timing.time_range`"),
+        !missed.is_empty() && missed.len() < segments.len(),
+        "{report}"
+    );
+    // Each missed segment lasts its exact duration, beyond the range; every other one the
+    // GA's, within it.
+    for s in segments {
+        let (duration, exact) = (
+            s["duration"].as_f64().unwrap(),
+            s["exact_duration"].as_f64().unwrap(),
+        );
+        if s["ga_missed"] == serde_json::Value::Bool(true) {
+            assert!(duration.to_bits() == exact.to_bits() && exact > 0.5, "{s}");
+        } else {
+            assert!(duration <= 0.5, "{s}");
+        }
+    }
+    let plain = pickup(&["plan", &file]);
+    assert!(
+        plain
+            .stdout
+            .contains("ends below the exact rest-to-rest duration of")
+            && plain.stdout.contains(&format!(
+                "{} of {} segment(s)",
+                missed.len(),
+                segments.len()
+            )),
         "{}",
-        r.stderr
+        plain.stdout
     );
 }
 

@@ -317,12 +317,16 @@ fn a_verification_failure_lists_each_violation_with_its_data() {
     );
 }
 
+/// A GA too small to find the narrow feasible window of a segment (its exact optimum
+/// 1.7616 s, within 0.5 % of the range's end, four oracle calls per joint): the failure
+/// names the segment, the joint, the range and the optimum, and what to raise. (A range
+/// that ends below the optimum is no failure: that segment lasts its exact duration.)
 #[test]
 fn a_timing_failure_names_segment_joint_and_range() {
     let file = scenario_file(
         "fail-timing",
         &format!(
-            "{BASE}[task]\nstart = [59, 0, 15]\ngoal = [45, 20, 0]\n[timing]\nmotion = \"rest-to-rest\"\ntime_range = [0, 0.5]\n"
+            "{BASE}[task]\nstart = [59, 0, 15]\ngoal = [45, 20, 0]\n[timing]\nmotion = \"rest-to-rest\"\ntime_range = [0, 1.77]\npopulation = 2\ngenerations = 1\n"
         ),
     );
     let r = pickup(&["plan", &file, "--json"]);
@@ -331,12 +335,18 @@ fn a_timing_failure_names_segment_joint_and_range() {
     assert_eq!(j["status"], "timing-failed");
     let fail = &j["failures"][0];
     assert_eq!(fail["kind"], "timing-infeasible");
-    assert_eq!(fail["limit"], 0.5);
+    assert_eq!(fail["limit"], 1.77);
+    let exact = f(&fail["value"]);
     assert!(
-        f(&fail["value"]) > 0.5,
-        "the exact optimum is beyond the range"
+        exact > 0.99 * 1.77 && exact <= 1.77,
+        "the exact optimum lies in the range's last percent: {exact}"
     );
     assert!(fail["segment"].as_u64().is_some() && fail["joint"].as_u64().is_some());
+    assert!(
+        r.stderr.contains("raise `timing.population`"),
+        "{}",
+        r.stderr
+    );
 }
 
 #[test]
