@@ -112,6 +112,7 @@ fn main() {
     let started = Instant::now();
     let mut outcomes: BTreeMap<String, usize> = BTreeMap::new();
     let mut routes: BTreeMap<String, usize> = BTreeMap::new();
+    let mut fallbacks: BTreeMap<String, usize> = BTreeMap::new();
     let mut totals = Vec::new();
     for k in 0..scenes {
         let text = scene(k);
@@ -135,6 +136,12 @@ fn main() {
             match run::plan(&s) {
                 Ok(o) if o.verified() => {
                     totals.push(o.timing.total());
+                    if let Some(f) = &o.timing.fallback {
+                        *fallbacks.entry(format!("{:?}", f.motion)).or_default() += 1;
+                        if verbose {
+                            println!("scene {k}: {:?} ran: {}", f.motion, f.reason);
+                        }
+                    }
                     (
                         "verified",
                         format!("{:?}", o.planner_used),
@@ -171,6 +178,9 @@ fn main() {
     }
     for (route, n) in &routes {
         println!("  route {route}: {n}");
+    }
+    for (motion, n) in &fallbacks {
+        println!("  verified with {motion} in place of the motion asked: {n}");
     }
     let sum: f64 = totals.iter().sum();
     println!(

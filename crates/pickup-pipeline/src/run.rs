@@ -653,6 +653,20 @@ enum FirstFailure<'s> {
     Doomed(&'s IkStart, Densified),
 }
 
+/// The least time a motion that stops at every point of the joint path `joints` (rad)
+/// can take: the sum over its segments of the slowest joint's time-optimal rest-to-rest
+/// time under all of `limits` ([`quintic::rest_to_rest::limited_common_time`]); infinite
+/// where a segment has none.
+fn path_time_bound(joints: &[Vec<f64>], limits: &[quintic::Limits]) -> f64 {
+    joints
+        .windows(2)
+        .map(|w| {
+            quintic::rest_to_rest::limited_common_time(&w[0], &w[1], limits)
+                .unwrap_or(f64::INFINITY)
+        })
+        .sum()
+}
+
 /// The first half of [`execute`]: the planned tool path without repeated points, densified
 /// for `tolerance` (m) on `start` ([`densify`]), and its joints.
 fn densify_plan(
@@ -1720,9 +1734,10 @@ fn branch_name(b: Branch) -> String {
 ///    every allowed configuration collides is invalid input.
 /// 2. The scenario's planner plans the tool point; the path is executed on each allowed
 ///    branch (paper's first; a custom chain: from each of its clear IK solutions at the
-///    start, [`Robot::ik_solutions`]) and verified with the whole arm. The first verified
-///    motion is kept: where the tool-only path is already clear for the arm, the result is
-///    what it has always been.
+///    start, [`Robot::ik_solutions`], the joint path with the least rest-to-rest time
+///    bound first) and verified with the whole arm. The first verified motion is kept:
+///    where the tool-only path is already clear for the arm, the result is what it has
+///    always been.
 /// 3. Otherwise, where the arm met an obstacle, the ground or itself (paper's arm), the
 ///    planner plans again with the whole arm ([`ToolSpaceArm`]'s fields) on each branch, and
 ///    RRT* (the scenario's `[planner]` RRT* options) when that planner does not reach the
@@ -2027,8 +2042,26 @@ fn plan_with(
             scenario, &robot, &model, run, start, tolerance, strict, pass,
         )
     };
-    for start in &starts {
-        let densified = densify_plan(scenario, &robot, &planner_run, start, tolerance);
+    let mut paths: Vec<(&IkStart, Result<Densified, PipelineError>)> = starts
+        .iter()
+        .map(|start| {
+            let densified = densify_plan(scenario, &robot, &planner_run, start, tolerance);
+            (start, densified)
+        })
+        .collect();
+    // A custom chain's starts, the fastest path first: its IK solutions at the start can
+    // lead the same tool path through very different joint paths (one that meets a joint's
+    // range edge turns that joint the long way round). Stable: ties keep the IK order. The
+    // paper's arm keeps its branches' order (the paper's first).
+    if robot.pitch_yaw().is_none() {
+        let bound = |d: &Result<Densified, PipelineError>| {
+            d.as_ref().map_or(f64::INFINITY, |(_, joints)| {
+                path_time_bound(joints, &spec.limits)
+            })
+        };
+        paths.sort_by(|a, b| bound(&a.1).total_cmp(&bound(&b.1)));
+    }
+    for (start, densified) in paths {
         // A start whose path must collide is not timed; the first start's is, should the
         // plan fail and report it. It counts as a collision (the whole-arm and joint-space
         // routes may follow) even where its timing would have stopped at an error first.

@@ -278,3 +278,59 @@ fn the_planner_runs_of_a_plan_share_one_time_limit() {
     endless.spend(1e9, false);
     assert!(same(endless.left(), f64::INFINITY));
 }
+
+/// Scene 16 of the chain study (the ground only) with rest-to-rest motion: the tool path's
+/// joint paths from the chain's IK solutions at the start differ by seconds (from the first
+/// solution a joint meets its range's edge and turns the long way round).
+const LONG_WAY_ROUND: &str = "[units]\nlength = \"m\"\nangle = \"deg\"\n[robot]\nconvention = \"standard\"\n\
+links = [{ alpha = 90, a = 0, d = 0.089 }, { alpha = 0, a = -0.425, d = 0 }, \
+{ alpha = 0, a = -0.392, d = 0 }, { alpha = 90, a = 0, d = 0.109 }, \
+{ alpha = -90, a = 0, d = 0.095 }, { alpha = 0, a = 0, d = 0.082 }]\n\
+max_velocity = [120, 120, 120, 150, 150, 150]\nmax_acceleration = [50, 50, 50, 75, 75, 75]\n\
+link_radius = 0.03\n[task]\nstart = [0.0774, -0.4430, 0.0500]\ngoal = [0.5045, 0.3237, 0.0500]\n\
+[[obstacles]]\nshape = \"ground\"\n[timing]\nmotion = \"rest-to-rest\"\n[output]\nsample_rate = 200\n";
+
+/// A custom chain's tool path is tried from its fastest start first: the plan's motion is
+/// within 2 % of the fastest verified motion over every start (each timed here on its own;
+/// the order by the path's rest-to-rest bound is a proxy for it), and the first IK
+/// solution's is seconds slower (the premise: IK order would have taken it).
+#[test]
+fn a_custom_chains_tool_path_is_timed_from_its_fastest_start_first() {
+    with_scene(LONG_WAY_ROUND, |s, robot, model, refs| {
+        let outcome = plan(s).expect("plans");
+        assert!(outcome.verified());
+        assert!(matches!(outcome.planner_used, PlannerUsed::ToolPoint(_)));
+        let run = run_planner_among(s, s.planner.method, refs).expect("plans");
+        let candidates = EndCandidates::new(s, robot);
+        let ends = joint_route_ends(&candidates, model);
+        let starts = ik_starts(&branches(s, robot), Some(&ends));
+        let tolerance = s.planner.path_tolerance_or_default();
+        let totals: Vec<Option<f64>> = starts
+            .iter()
+            .map(|start| {
+                let d = densify_plan(s, robot, &run, start, tolerance).ok()?;
+                let a = execute_densified(
+                    s,
+                    robot,
+                    model,
+                    run.clone(),
+                    start,
+                    d,
+                    (tolerance, false),
+                    &Pass::default(),
+                )
+                .ok()?;
+                a.verified().then(|| a.timing.total())
+            })
+            .collect();
+        let fastest = totals
+            .iter()
+            .flatten()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let total = outcome.timing.total();
+        assert!(total <= 1.02 * fastest, "{total} against {totals:?}");
+        let first = totals[0].expect("the first start verifies");
+        assert!(first > total + 1.0, "{first} against {total}");
+    });
+}
