@@ -165,7 +165,7 @@ pub struct JsonFailure {
     /// A verification finding ([`crate::verify::Check::key`]): `velocity-limit`,
     /// `acceleration-limit`, `jerk-limit`, `position-limit`, `tool-clearance`,
     /// `arm-clearance`, `ground-clearance`, `self-collision`; a failed plan:
-    /// `planner-not-reached`, `ik-unreachable`, `timing-infeasible`, `zero-segment`,
+    /// `planner-not-reached`, `ik-unreachable`, `timing-infeasible`, `timing-too-long`, `zero-segment`,
     /// `timing`, `trajectory`, `verification`.
     pub kind: String,
     /// The same, as a sentence.
@@ -796,6 +796,19 @@ fn timing_failure(e: &TimingError) -> JsonFailure {
             joint,
             value: Some(display::time_number(exact)),
             limit: Some(display::time_number(tf)),
+            unit: Some("s".into()),
+            ..JsonFailure::default()
+        },
+        TimingError::TooLong {
+            segment,
+            duration,
+            max,
+        } => JsonFailure {
+            kind: "timing-too-long".into(),
+            message,
+            segment: Some(segment),
+            value: duration.is_finite().then(|| display::time_number(duration)),
+            limit: Some(display::time_number(max)),
             unit: Some("s".into()),
             ..JsonFailure::default()
         },

@@ -286,6 +286,21 @@ pub enum TimingError {
         /// The exact optimum (s).
         exact: f64,
     },
+    /// A segment's exact duration is longer than a trajectory's piece may last (limits so
+    /// low that the motion would take longer than [`quintic::MAX_DURATION`]).
+    #[error(
+        "segment {segment}: its shortest feasible duration is {duration:.4e} s, beyond the \
+         longest a segment may last ({max:e} s); raise the joints' limits (`robot.max_velocity`, \
+         `robot.max_acceleration`, `robot.max_jerk`)"
+    )]
+    TooLong {
+        /// Segment (1-based).
+        segment: usize,
+        /// Its exact (shortest feasible) duration (s).
+        duration: f64,
+        /// [`quintic::MAX_DURATION`] (s).
+        max: f64,
+    },
     /// Every joint is still on a segment (two equal path points).
     #[error("segment {segment}: no joint moves (two equal path points)")]
     ZeroSegment {
@@ -418,6 +433,14 @@ fn time_segment(
         .map(|o| exact_common(std::slice::from_ref(o)))
         .collect::<Result<Vec<_>, _>>()?;
     let exact_duration = exact_common(&oracles)?;
+    // No method can time a segment longer than a trajectory piece may last (extreme limits).
+    if exact_duration > quintic::MAX_DURATION {
+        return Err(TimingError::TooLong {
+            segment: index + 1,
+            duration: exact_duration,
+            max: quintic::MAX_DURATION,
+        });
+    }
     let rest = oracles.iter().all(|o| at_rest(&o.from) && at_rest(&o.to));
     let mut ga = Vec::new();
     let mut ga_missed = false;
@@ -903,6 +926,40 @@ mod tests {
         let (from, to) = ([near.from, near.from], [near.to, near.to]);
         let seg = time_segment(&spec, 0, &from, &to, &[near.limits, near.limits]).expect("timed");
         assert!(!seg.ga_missed && seg.ga.len() == 2, "{seg:?}");
+    }
+
+    /// Limits so low that a segment would outlast any trajectory piece: an error that names
+    /// the segment and the duration in a few digits, for every method (before, the GA's
+    /// failure printed the optimum's 150 digits, or the exact duration reached the
+    /// trajectory as an invalid duration).
+    #[test]
+    fn a_segment_longer_than_any_trajectory_piece_is_a_timing_error() {
+        let text = include_str!("../../../scenarios/paper/general-obstacle.toml");
+        let s = crate::scenario::parse(text, "general-obstacle.toml", "general").expect("valid");
+        let crawl = Limits::new(1.0, 1e-300).expect("limits");
+        let (from, to) = (State::rest(0.0), State::rest(1.0));
+        for method in [TimingMethod::CosineGa, TimingMethod::Exact] {
+            let spec = TimingSpec {
+                method,
+                ..s.timing.clone()
+            };
+            let e = time_segment(&spec, 2, &[from], &[to], &[crawl]).expect_err("too long");
+            let TimingError::TooLong {
+                segment,
+                duration,
+                max,
+            } = e
+            else {
+                panic!("{e:?}");
+            };
+            assert_eq!(segment, 3);
+            assert!(duration > 1e149 && duration.is_finite() && max == quintic::MAX_DURATION);
+            let message = e.to_string();
+            assert!(
+                message.len() < 300 && message.contains("e150 s"),
+                "{message}"
+            );
+        }
     }
 
     #[test]
