@@ -2042,26 +2042,27 @@ fn plan_with(
             scenario, &robot, &model, run, start, tolerance, strict, pass,
         )
     };
-    let mut paths: Vec<(&IkStart, Result<Densified, PipelineError>)> = starts
-        .iter()
-        .map(|start| {
-            let densified = densify_plan(scenario, &robot, &planner_run, start, tolerance);
-            (start, densified)
-        })
-        .collect();
+    let densify_from =
+        |start: &IkStart| densify_plan(scenario, &robot, &planner_run, start, tolerance);
     // A custom chain's starts, the fastest path first: its IK solutions at the start can
     // lead the same tool path through very different joint paths (one that meets a joint's
-    // range edge turns that joint the long way round). Stable: ties keep the IK order. The
-    // paper's arm keeps its branches' order (the paper's first).
+    // range edge turns that joint the long way round), so every start's path is solved
+    // first. Stable: ties keep the IK order. The paper's arm keeps its branches' order (the
+    // paper's first), each path solved when its turn comes.
+    let mut paths: Vec<(&IkStart, Option<Result<Densified, PipelineError>>)> =
+        starts.iter().map(|start| (start, None)).collect();
     if robot.pitch_yaw().is_none() {
-        let bound = |d: &Result<Densified, PipelineError>| {
-            d.as_ref().map_or(f64::INFINITY, |(_, joints)| {
-                path_time_bound(joints, &spec.limits)
-            })
+        for (start, densified) in &mut paths {
+            *densified = Some(densify_from(start));
+        }
+        let bound = |d: &Option<Result<Densified, PipelineError>>| match d {
+            Some(Ok((_, joints))) => path_time_bound(joints, &spec.limits),
+            _ => f64::INFINITY,
         };
         paths.sort_by(|a, b| bound(&a.1).total_cmp(&bound(&b.1)));
     }
     for (start, densified) in paths {
+        let densified = densified.unwrap_or_else(|| densify_from(start));
         // A start whose path must collide is not timed; the first start's is, should the
         // plan fail and report it. It counts as a collision (the whole-arm and joint-space
         // routes may follow) even where its timing would have stopped at an error first.
