@@ -8,17 +8,26 @@
 use super::*;
 use crate::scenario::{self, Units};
 
-const SCENE: &str = "[units]\nlength = \"m\"\nangle = \"deg\"\n[robot]\nconvention = \"standard\"\n\
-links = [{ alpha = 90, a = 0, d = 0.089 }, { alpha = 0, a = -0.425, d = 0 }, \
-{ alpha = 0, a = -0.392, d = 0 }, { alpha = 90, a = 0, d = 0.109 }, \
-{ alpha = -90, a = 0, d = 0.095 }, { alpha = 0, a = 0, d = 0.082 }]\n\
-max_velocity = [120, 120, 120, 150, 150, 150]\nmax_acceleration = [50, 50, 50, 75, 75, 75]\n\
-link_radius = 0.03\n[task]\nstart = [-0.6191, 0.1290, 0.0500]\ngoal = [0.3134, 0.4518, 0.0500]\n\
+/// A scene of the UR5-shaped arm (`test_support::UR5_SHAPED_ROBOT`, lengths in m): `rest`
+/// is the file after its `[robot]` section.
+fn ur5_scene(rest: &str) -> String {
+    format!(
+        "[units]\nlength = \"m\"\nangle = \"deg\"\n{}{rest}",
+        test_support::UR5_SHAPED_ROBOT
+    )
+}
+
+/// Scene 46 of the chain study (the module's docs).
+fn scene() -> String {
+    ur5_scene(
+        "[task]\nstart = [-0.6191, 0.1290, 0.0500]\ngoal = [0.3134, 0.4518, 0.0500]\n\
 [[obstacles]]\nshape = \"cylinder\"\ncenter = [-0.2850, 0.2143, 0.3443]\nradius = 0.0384\nheight = 0.6886\n\
 [[obstacles]]\nshape = \"cylinder\"\ncenter = [0.0729, 0.4013, 0.2453]\nradius = 0.0201\nheight = 0.4906\n\
-[[obstacles]]\nshape = \"ground\"\n[timing]\nmotion = \"smooth\"\n[output]\nsample_rate = 200\n";
+[[obstacles]]\nshape = \"ground\"\n[timing]\nmotion = \"smooth\"\n[output]\nsample_rate = 200\n",
+    )
+}
 
-/// Runs `f` on the scenario `text` (a variant of [`SCENE`]), its robot, its arm model and
+/// Runs `f` on the scenario `text` (a variant of [`scene`]), its robot, its arm model and
 /// its planner's distance fields.
 fn with_scene<R>(
     text: &str,
@@ -62,10 +71,10 @@ fn time_configurations(
     .expect("times")
 }
 
-/// The tool-free joint-space route of [`SCENE`] with `corner_rounds` rounds, and its
+/// The tool-free joint-space route of [`scene`] with `corner_rounds` rounds, and its
 /// configurations (the knots of the motion) timed as `execute_joints` first times them.
 fn joint_route(corner_rounds: usize) -> (Attempt, Attempt) {
-    with_scene(SCENE, |s, robot, model, _| {
+    with_scene(&scene(), |s, robot, model, _| {
         let spec = s.robot.as_ref().expect("robot");
         let candidates = EndCandidates::new(s, robot);
         let ends = joint_route_ends(&candidates, model);
@@ -96,7 +105,7 @@ fn a_later_pass_does_not_run_optimal_again_where_it_failed_and_keeps_its_reason(
     let (route, _) = joint_route(MAX_CORNER_ROUNDS);
     // `optimal`, the tool free between the ends (a custom chain's held tool is no linear
     // coupling of its joints).
-    let text = SCENE
+    let text = scene()
         .replace("motion = \"smooth\"", "motion = \"optimal\"")
         .replace(
             "goal = [0.3134, 0.4518, 0.0500]\n",
@@ -188,7 +197,7 @@ fn a_smooth_motion_that_cuts_a_corner_is_split_until_clear_or_timed_rest_to_rest
 
 #[test]
 fn a_tool_path_through_a_colliding_configuration_is_not_timed_and_would_have_collided() {
-    with_scene(SCENE, |s, robot, model, refs| {
+    with_scene(&scene(), |s, robot, model, refs| {
         let run = run_planner_among(s, s.planner.method, refs).expect("plans");
         assert!(run.plan.status.is_reached());
         let candidates = EndCandidates::new(s, robot);
@@ -282,13 +291,12 @@ fn the_planner_runs_of_a_plan_share_one_time_limit() {
 /// Scene 16 of the chain study (the ground only) with rest-to-rest motion: the tool path's
 /// joint paths from the chain's IK solutions at the start differ by seconds (from the first
 /// solution a joint meets its range's edge and turns the long way round).
-const LONG_WAY_ROUND: &str = "[units]\nlength = \"m\"\nangle = \"deg\"\n[robot]\nconvention = \"standard\"\n\
-links = [{ alpha = 90, a = 0, d = 0.089 }, { alpha = 0, a = -0.425, d = 0 }, \
-{ alpha = 0, a = -0.392, d = 0 }, { alpha = 90, a = 0, d = 0.109 }, \
-{ alpha = -90, a = 0, d = 0.095 }, { alpha = 0, a = 0, d = 0.082 }]\n\
-max_velocity = [120, 120, 120, 150, 150, 150]\nmax_acceleration = [50, 50, 50, 75, 75, 75]\n\
-link_radius = 0.03\n[task]\nstart = [0.0774, -0.4430, 0.0500]\ngoal = [0.5045, 0.3237, 0.0500]\n\
-[[obstacles]]\nshape = \"ground\"\n[timing]\nmotion = \"rest-to-rest\"\n[output]\nsample_rate = 200\n";
+fn long_way_round() -> String {
+    ur5_scene(
+        "[task]\nstart = [0.0774, -0.4430, 0.0500]\ngoal = [0.5045, 0.3237, 0.0500]\n\
+[[obstacles]]\nshape = \"ground\"\n[timing]\nmotion = \"rest-to-rest\"\n[output]\nsample_rate = 200\n",
+    )
+}
 
 /// A custom chain's tool path is tried from its fastest start first: the plan's motion is
 /// within 2 % of the fastest verified motion over every start (each timed here on its own;
@@ -296,7 +304,7 @@ link_radius = 0.03\n[task]\nstart = [0.0774, -0.4430, 0.0500]\ngoal = [0.5045, 0
 /// solution's is seconds slower (the premise: IK order would have taken it).
 #[test]
 fn a_custom_chains_tool_path_is_timed_from_its_fastest_start_first() {
-    with_scene(LONG_WAY_ROUND, |s, robot, model, refs| {
+    with_scene(&long_way_round(), |s, robot, model, refs| {
         let outcome = plan(s).expect("plans");
         assert!(outcome.verified());
         assert!(matches!(outcome.planner_used, PlannerUsed::ToolPoint(_)));
