@@ -785,6 +785,12 @@ pub fn optimal_options() -> quintic::OptimalOptions {
 mod tests {
     use super::*;
 
+    /// Experiment 2's scenario (`scenarios/paper/general-obstacle.toml`): the paper's GA.
+    fn experiment2() -> crate::scenario::Scenario {
+        let text = include_str!("../../../scenarios/paper/general-obstacle.toml");
+        crate::scenario::parse(text, "general-obstacle.toml", "general").expect("valid")
+    }
+
     fn oracle(d: f64) -> JointOracle {
         JointOracle {
             from: State::rest(0.0),
@@ -843,8 +849,7 @@ mod tests {
 
     #[test]
     fn a_via_segment_whose_ga_duration_lies_past_the_band_lasts_its_exact_duration() {
-        let text = include_str!("../../../scenarios/paper/general-obstacle.toml");
-        let s = crate::scenario::parse(text, "general-obstacle.toml", "general").expect("valid");
+        let s = experiment2();
         let spec = TimingSpec {
             motion: Motion::Via,
             ..s.timing.clone()
@@ -866,8 +871,7 @@ mod tests {
 
     #[test]
     fn a_via_segment_whose_ga_finds_no_feasible_duration_lasts_its_exact_duration() {
-        let text = include_str!("../../../scenarios/paper/general-obstacle.toml");
-        let s = crate::scenario::parse(text, "general-obstacle.toml", "general").expect("valid");
+        let s = experiment2();
         let mut spec = TimingSpec {
             motion: Motion::Via,
             ..s.timing.clone()
@@ -891,8 +895,7 @@ mod tests {
 
     #[test]
     fn a_rest_to_rest_segment_past_the_ga_range_lasts_its_exact_duration() {
-        let text = include_str!("../../../scenarios/paper/general-obstacle.toml");
-        let s = crate::scenario::parse(text, "general-obstacle.toml", "general").expect("valid");
+        let s = experiment2();
         let spec = s.timing.clone();
         assert_eq!(
             (spec.method, spec.motion),
@@ -934,8 +937,7 @@ mod tests {
     /// trajectory as an invalid duration).
     #[test]
     fn a_segment_longer_than_any_trajectory_piece_is_a_timing_error() {
-        let text = include_str!("../../../scenarios/paper/general-obstacle.toml");
-        let s = crate::scenario::parse(text, "general-obstacle.toml", "general").expect("valid");
+        let s = experiment2();
         let crawl = Limits::new(1.0, 1e-300).expect("limits");
         let (from, to) = (State::rest(0.0), State::rest(1.0));
         for method in [TimingMethod::CosineGa, TimingMethod::Exact] {
@@ -1018,8 +1020,7 @@ mod tests {
             .collect();
         let free = Limits::new(1.0, 1.0).expect("limits");
         let ranged = free.with_position(0.0, 1.0).expect("range");
-        let text = include_str!("../../../scenarios/paper/general-obstacle.toml");
-        let s = crate::scenario::parse(text, "general-obstacle.toml", "general").expect("valid");
+        let s = experiment2();
         for method in [TimingMethod::Exact, TimingMethod::CosineGa] {
             let spec = TimingSpec {
                 motion: Motion::Via,
@@ -1059,8 +1060,7 @@ mod tests {
         use rand_core::{RngCore, SeedableRng};
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        let text = include_str!("../../../scenarios/paper/general-obstacle.toml");
-        let s = crate::scenario::parse(text, "general-obstacle.toml", "general").expect("valid");
+        let s = experiment2();
         let spec = TimingSpec {
             motion: Motion::Via,
             method: TimingMethod::Exact,
