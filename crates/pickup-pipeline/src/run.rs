@@ -1513,7 +1513,8 @@ fn plan_whole_arm(
     scenario: &Scenario,
     arm: &PitchYawArm,
     model: &ArmModel<'_>,
-    (branch, method): (Branch, PlannerMethod),
+    branch: Branch,
+    method: PlannerMethod,
     budget_s: f64,
 ) -> Result<Option<PlannerRun>, PlanError> {
     let tool = scenario.task.tool;
@@ -2112,9 +2113,8 @@ fn plan_with(
             for &method in &methods {
                 // A replan that cannot start (no region, or an end its fields reject) leaves
                 // the tool-only result standing: the input was valid for that.
-                let budget = clock.left();
-                let Ok(Some(run)) = plan_whole_arm(&raised, arm, &model, (*branch, method), budget)
-                else {
+                let run = plan_whole_arm(&raised, arm, &model, *branch, method, clock.left());
+                let Ok(Some(run)) = run else {
                     break;
                 };
                 tool_space_ran = true;
