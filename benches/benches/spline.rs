@@ -1,5 +1,7 @@
-//! `quintic::smooth` on the paper's experiment 2 joint path (10 waypoints, 5 joints,
-//! Table 1 limits), without and with the jerk limit [250, 250, 250, 375, 375] deg/s^3, and
+//! `quintic::smooth_coupled` on the paper's experiment 2 joint path (10 waypoints, 5
+//! joints, Table 1 limits) with the tool held vertical, as the pipeline runs it (`timing.motion
+//! = "smooth"`), without and with the jerk limit [250, 250, 250, 375, 375] deg/s^3;
+//! `quintic::smooth` on the same path without the couplings (`smooth_experiment2_free`); and
 //! its scaling in the number of waypoints: seeded random-walk joint paths of 10, 50, 200
 //! and 1000 waypoints with the same limits.
 //!
@@ -18,7 +20,7 @@ use test_support::paper::{
 use test_support::unit_f64;
 
 use criterion::{BenchmarkId, Criterion, criterion_group};
-use quintic::{Limits, SplineOptions, smooth};
+use quintic::{Limits, LinearCoupling, SplineOptions, smooth, smooth_coupled};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 
@@ -81,8 +83,21 @@ fn table1() -> Vec<Limits> {
         .collect()
 }
 
+/// The tool held vertical, as the pipeline's `tool_couplings`: `q2 + q3 + q4` and `q5 - q1`
+/// as at `start`.
+fn tool_couplings(start: &[f64]) -> Vec<LinearCoupling> {
+    [[0.0, 1.0, 1.0, 1.0, 0.0], [-1.0, 0.0, 0.0, 0.0, 1.0]]
+        .iter()
+        .map(|c| {
+            let offset = c.iter().zip(start).map(|(a, q)| a * q).sum();
+            LinearCoupling::new(c.to_vec(), offset).expect("finite")
+        })
+        .collect()
+}
+
 fn spline(c: &mut Criterion) {
     let points = waypoints();
+    let couplings = tool_couplings(&points[0]);
     let limits = table1();
     let jerk: Vec<Limits> = limits
         .iter()
@@ -92,11 +107,19 @@ fn spline(c: &mut Criterion) {
     let options = SplineOptions::default();
     let mut group = c.benchmark_group("spline");
     group.sample_size(10);
-    group.bench_function("smooth_experiment2", |b| {
+    for (name, limits) in [
+        ("smooth_experiment2", &limits),
+        ("smooth_experiment2_jerk", &jerk),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter(|| {
+                smooth_coupled(black_box(&points), black_box(limits), &couplings, &options)
+                    .expect("smooth")
+            })
+        });
+    }
+    group.bench_function("smooth_experiment2_free", |b| {
         b.iter(|| smooth(black_box(&points), black_box(&limits), &options).expect("smooth"))
-    });
-    group.bench_function("smooth_experiment2_jerk", |b| {
-        b.iter(|| smooth(black_box(&points), black_box(&jerk), &options).expect("smooth"))
     });
     group.finish();
 }

@@ -5,11 +5,13 @@
 //! times a synthetic path of that many waypoints instead (a deterministic sine sweep).
 //! Environment overrides of [`quintic::SplineOptions`]: `SPLINE_COLLOCATION`, `SPLINE_CUTS`,
 //! `SPLINE_RHO`, `SPLINE_MAX_ITER`, `SPLINE_TOL`, `SPLINE_STALL`, `SPLINE_WALL_S`
-//! (wall-clock budget, s).
+//! (wall-clock budget, s). `SPLINE_COUPLED=1` holds the tool vertical as the pipeline does
+//! on experiment 2 ([`quintic::smooth_coupled`] with `theta2 + theta3 + theta4` and
+//! `theta5 - theta1` constant).
 
 use std::time::Instant;
 
-use quintic::{Limits, SplineOptions, smooth};
+use quintic::{Limits, LinearCoupling, SplineOptions, smooth_coupled};
 
 /// Experiment 2's joint angles (deg), the `joints` of the pipeline's `plan --json`.
 const EXPERIMENT2: &str = include_str!("../tests/data/experiment2_joints_deg.csv");
@@ -111,7 +113,19 @@ fn main() -> Result<(), quintic::QuinticError> {
         {
             opts.max_wall_time = Some(std::time::Duration::from_secs_f64(c));
         }
-        let s = smooth(&points, lim, &opts)?;
+        let couplings = if std::env::var_os("SPLINE_COUPLED").is_some() {
+            let coupling = |c: [f64; 5]| {
+                let offset = c.iter().zip(&points[0]).map(|(a, q)| a * q).sum();
+                LinearCoupling::new(c.to_vec(), offset)
+            };
+            vec![
+                coupling([0.0, 1.0, 1.0, 1.0, 0.0])?,
+                coupling([-1.0, 0.0, 0.0, 0.0, 1.0])?,
+            ]
+        } else {
+            Vec::new()
+        };
+        let s = smooth_coupled(&points, lim, &couplings, &opts)?;
         let wall = t0.elapsed();
         let r = s.report();
         println!(

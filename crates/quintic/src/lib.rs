@@ -15,8 +15,9 @@ pub use polynomial::{
     Extremum, MAX_DURATION, MIN_DURATION, Peaks, PositionExtrema, Quintic, State,
 };
 pub use spline::{
-    ConfigConstraint, LinearCoupling, MAX_COLLOCATION_POINTS, OptimalOptions, SeedKind,
-    SolveCounts, Spline, SplineOptions, SplineReport, StopReason, optimal, smooth,
+    ConfigConstraint, LinearCoupling, MAX_COLLOCATION_POINTS, OptimalOptions,
+    SMOOTH_COUPLING_TOLERANCE, SeedKind, SolveCounts, Spline, SplineOptions, SplineReport,
+    StopReason, optimal, smooth, smooth_coupled,
 };
 pub use timing::{DurationSearch, MIN_GRID_RATIO, MIN_SEARCH_TOLERANCE, min_common_duration};
 pub use trajectory::{

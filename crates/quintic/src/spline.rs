@@ -695,18 +695,24 @@ fn rest_seed(distinct: &[Vec<f64>], limits: &[Limits]) -> Result<(Iterate, f64),
 
 /// The better of the two feasible seeds (see the module documentation), with the
 /// rest-to-rest total.
+///
+/// Under `couplings` every seed's knot states are projected onto their null space first
+/// (the rest-to-rest seed keeps them as it is).
 fn seed(
     distinct: &[Vec<f64>],
     limits: &[Limits],
+    couplings: &[LinearCoupling],
 ) -> Result<(Iterate, SeedKind, f64), QuinticError> {
     let (rest, r2r_total) = rest_seed(distinct, limits)?;
     let m = distinct.len() - 1;
+    let null = free_knots::NullSpace::new(couplings);
     let mut best = (rest, SeedKind::RestToRest);
     if m > 1
         && let Ok(v) = via_point_velocities(distinct, &best.0.h)
     {
         let mut via = best.0.clone();
         via.v = v.into_iter().flatten().collect();
+        via.v.chunks_mut(via.dof).for_each(|x| null.project(x));
         via.a.iter_mut().for_each(|a| *a = 0.0);
         if let Some(via) = via.certified(limits)
             && via.total() < best.0.total()
@@ -715,7 +721,7 @@ fn seed(
         }
     }
     if m > 1
-        && let Some(alloc) = allocation_seed(&best.0, distinct, limits)
+        && let Some(alloc) = allocation_seed(&best.0, distinct, limits, &null)
         && alloc.total() < best.0.total()
     {
         best = (alloc, SeedKind::TimeAllocation);
@@ -728,12 +734,18 @@ fn seed(
 /// and every piece's duration multiplied by its own time scale to the power
 /// [`ALLOCATION_DAMPING`], then certified by uniform time scaling. `None` when a round
 /// meets a non-finite scale or the result cannot be certified.
-fn allocation_seed(start: &Iterate, distinct: &[Vec<f64>], limits: &[Limits]) -> Option<Iterate> {
+fn allocation_seed(
+    start: &Iterate,
+    distinct: &[Vec<f64>],
+    limits: &[Limits],
+    null: &free_knots::NullSpace,
+) -> Option<Iterate> {
     let mut it = start.clone();
     let (m, dof) = (it.h.len(), it.dof);
     for _ in 0..ALLOCATION_ROUNDS {
         let v = via_point_velocities(distinct, &it.h).ok()?;
         it.v = v.into_iter().flatten().collect();
+        it.v.chunks_mut(dof).for_each(|x| null.project(x));
         for k in 1..m {
             let mean = 0.5 * (it.h[k - 1] + it.h[k]);
             for j in 0..dof {
@@ -742,6 +754,7 @@ fn allocation_seed(start: &Iterate, distinct: &[Vec<f64>], limits: &[Limits]) ->
                 it.a[k * dof + j] = (after - before) / mean;
             }
         }
+        it.a.chunks_mut(dof).for_each(|x| null.project(x));
         for i in 0..m {
             let lambda = it.piece_scale(i, limits).ok()?;
             if !(lambda.is_finite() && lambda > 0.0) {
@@ -806,8 +819,41 @@ pub fn smooth(
     limits: &[Limits],
     options: &SplineOptions,
 ) -> Result<Spline, QuinticError> {
+    smooth_coupled(waypoints, limits, &[], options)
+}
+
+/// Most a waypoint may break a coupling of [`smooth_coupled`] (rad).
+pub const SMOOTH_COUPLING_TOLERANCE: f64 = 1e-9;
+
+/// [`smooth`] that keeps linear `couplings` between the joints along the whole motion (the
+/// paper's tool held vertical: `theta2 + theta3 + theta4` and `theta5 - theta1` constant).
+/// Every waypoint keeps them, so the motion keeps them iff every knot velocity and
+/// acceleration does (`Σ c_j v_kj = 0`, `Σ c_j a_kj = 0`: each piece is linear in its end
+/// states and all joints share its duration). The seeds' knot states are projected onto
+/// the couplings' null space before they are certified, and each subproblem solves the
+/// couplings for one joint each (as [`optimal`] does), so every iterate keeps them exactly.
+/// No couplings: [`smooth`] itself.
+///
+/// # Errors
+/// As [`smooth`]; [`QuinticError::LengthMismatch`] for a coupling without one coefficient
+/// per joint; [`QuinticError::CouplingViolated`] for a waypoint that breaks a coupling by
+/// more than [`SMOOTH_COUPLING_TOLERANCE`].
+pub fn smooth_coupled(
+    waypoints: &[Vec<f64>],
+    limits: &[Limits],
+    couplings: &[LinearCoupling],
+    options: &SplineOptions,
+) -> Result<Spline, QuinticError> {
+    let every: Vec<usize> = (0..waypoints.len()).collect();
+    check_couplings(
+        waypoints,
+        &every,
+        limits.len(),
+        couplings,
+        SMOOTH_COUPLING_TOLERANCE,
+    )?;
     if limits.iter().all(|l| l.position.is_none()) {
-        return smooth_within(waypoints, limits, options);
+        return smooth_within(waypoints, limits, couplings, options);
     }
     options.validate()?;
     let started = Instant::now();
@@ -820,7 +866,7 @@ pub fn smooth(
             ..*l
         })
         .collect();
-    let free = smooth_within(waypoints, &unranged, options)?;
+    let free = smooth_within(waypoints, &unranged, couplings, options)?;
     if free.within_range(limits) {
         return Ok(free);
     }
@@ -830,19 +876,56 @@ pub fn smooth(
             .map(|budget| budget.saturating_sub(started.elapsed())),
         ..*options
     };
-    smooth_within(waypoints, limits, &remaining)
+    smooth_within(waypoints, limits, couplings, &remaining)
 }
 
-/// [`smooth`] with every iterate kept within the position ranges.
+/// Each coupling has one coefficient per joint (`dof`) and the waypoints `at` (indices of
+/// `waypoints`) keep it within `tolerance` (rad).
+pub(crate) fn check_couplings(
+    waypoints: &[Vec<f64>],
+    at: &[usize],
+    dof: usize,
+    couplings: &[LinearCoupling],
+    tolerance: f64,
+) -> Result<(), QuinticError> {
+    for (c, coupling) in couplings.iter().enumerate() {
+        if coupling.coefficients.len() != dof {
+            return Err(QuinticError::LengthMismatch {
+                field: format!("couplings[{c}].coefficients"),
+                expected: dof,
+                found: coupling.coefficients.len(),
+            });
+        }
+        for &k in at {
+            // A waypoint of another length is the waypoints' own error, reported later.
+            let Some(w) = waypoints.get(k).filter(|w| w.len() == dof) else {
+                continue;
+            };
+            let residual = coupling.residual(w);
+            if residual.is_nan() || residual.abs() > tolerance {
+                return Err(QuinticError::CouplingViolated {
+                    coupling: c,
+                    waypoint: k,
+                    residual,
+                    tolerance,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// [`smooth_coupled`] with every iterate kept within the position ranges.
 fn smooth_within(
     waypoints: &[Vec<f64>],
     limits: &[Limits],
+    couplings: &[LinearCoupling],
     options: &SplineOptions,
 ) -> Result<Spline, QuinticError> {
     options.validate()?;
     let started = Instant::now();
     let (distinct, map) = distinct_knots(waypoints, limits)?;
-    let (mut current, seed_kind, rest_to_rest_total) = seed(&distinct, limits)?;
+    let (mut current, seed_kind, rest_to_rest_total) = seed(&distinct, limits, couplings)?;
     let seed_total = current.total();
     let m = current.h.len();
     let layout = subproblem::Layout {
@@ -874,9 +957,16 @@ fn smooth_within(
             break;
         }
         iterations += 1;
-        let Some(step) =
-            subproblem::solve_counted(&current, limits, rho, options, deadline, None, &mut counts)
-        else {
+        let Some(step) = subproblem::solve_counted(
+            &current,
+            limits,
+            rho,
+            options,
+            deadline,
+            None,
+            couplings,
+            &mut counts,
+        ) else {
             solver_failures += 1;
             rho *= REJECT_FACTOR;
             continue;

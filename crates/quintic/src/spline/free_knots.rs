@@ -505,13 +505,13 @@ fn spline_of(
 }
 
 /// Projects vectors onto the null space of the couplings' coefficient rows.
-struct NullSpace {
+pub(super) struct NullSpace {
     /// Orthonormal basis of the rows' span (Gram-Schmidt).
     basis: Vec<Vec<f64>>,
 }
 
 impl NullSpace {
-    fn new(couplings: &[LinearCoupling]) -> NullSpace {
+    pub(super) fn new(couplings: &[LinearCoupling]) -> NullSpace {
         let mut basis: Vec<Vec<f64>> = Vec::new();
         for c in couplings {
             let mut r = c.coefficients.clone();
@@ -529,7 +529,7 @@ impl NullSpace {
         NullSpace { basis }
     }
 
-    fn project(&self, x: &mut [f64]) {
+    pub(super) fn project(&self, x: &mut [f64]) {
         for b in &self.basis {
             let d: f64 = x.iter().zip(b).map(|(u, v)| u * v).sum();
             x.iter_mut().zip(b).for_each(|(u, v)| *u -= d * v);
@@ -948,6 +948,7 @@ impl Run<'_, '_> {
                 &opts,
                 self.deadline,
                 Some(&free),
+                &[],
                 &mut self.counts,
             ) else {
                 self.report.solver_failures += 1;
@@ -1030,26 +1031,13 @@ pub fn optimal(
             found: constraint.dof(),
         });
     }
-    for (c, coupling) in couplings.iter().enumerate() {
-        if coupling.coefficients.len() != dof {
-            return Err(QuinticError::LengthMismatch {
-                field: format!("couplings[{c}].coefficients"),
-                expected: dof,
-                found: coupling.coefficients.len(),
-            });
-        }
-        for k in [0, distinct.len() - 1] {
-            let residual = coupling.residual(&distinct[k]);
-            if residual.is_nan() || residual.abs() > options.coupling_tolerance {
-                return Err(QuinticError::CouplingViolated {
-                    coupling: c,
-                    waypoint: k,
-                    residual,
-                    tolerance: options.coupling_tolerance,
-                });
-            }
-        }
-    }
+    super::check_couplings(
+        &distinct,
+        &[0, distinct.len() - 1],
+        dof,
+        couplings,
+        options.coupling_tolerance,
+    )?;
     let (distinct, projected_waypoints) =
         onto_couplings(distinct, limits, couplings, options.coupling_tolerance)?;
     let (rest, rest_to_rest_total) = rest_seed(&distinct, limits)?;

@@ -196,6 +196,9 @@ pub(crate) struct Step {
 /// solved again; the last solution whose subproblem the solver solved is returned.
 ///
 /// The QP solves, interior-point iterations and rows it used are added to `counts`.
+/// `fixed_couplings` are solved for with fixed knots (`free` is `None`); free knots bring
+/// their own.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn solve_counted(
     it: &Iterate,
     limits: &[Limits],
@@ -203,6 +206,7 @@ pub(crate) fn solve_counted(
     options: &SplineOptions,
     deadline: Option<std::time::Instant>,
     free: Option<&FreeKnots<'_>>,
+    fixed_couplings: &[super::LinearCoupling],
     counts: &mut SolveCounts,
 ) -> Option<Step> {
     let layout = Layout {
@@ -282,9 +286,11 @@ pub(crate) fn solve_counted(
         }
     }
 
-    // Free knots: the couplings solved for some joints (their variables are combinations
-    // of the others' in the QP, so the couplings hold for every step).
-    let elimination = free.and_then(|f| Elimination::new(&layout, f.couplings, &scale));
+    // The couplings solved for some joints (their variables are combinations of the others'
+    // in the QP, so the couplings hold for every step): free knots' own, or the fixed
+    // knots' `fixed_couplings` (their velocities and accelerations alone).
+    let couplings = free.map_or(fixed_couplings, |f| f.couplings);
+    let elimination = Elimination::new(&layout, couplings, &scale);
     let mut rows = Rows::default();
     match elimination {
         None => {
@@ -668,7 +674,7 @@ struct Elimination {
 const PIVOT_TOLERANCE: f64 = 1e-9;
 
 impl Elimination {
-    /// The elimination of `couplings` for `layout` (free positions) with the variable
+    /// The elimination of `couplings` for `layout` (free or fixed positions) with the variable
     /// scales `scale` (positive: limits and position units; a zero or non-finite scale of
     /// an eliminated variable would make its factors non-finite, which [`solve_qp`]
     /// refuses); `None` when there is nothing to eliminate (no couplings, or only zero
@@ -677,7 +683,7 @@ impl Elimination {
     /// but every coupling holds.
     fn new(layout: &Layout, couplings: &[LinearCoupling], scale: &[f64]) -> Option<Elimination> {
         let dof = layout.dof;
-        if !layout.free_positions || couplings.is_empty() {
+        if couplings.is_empty() {
             return None;
         }
         // Gauss-Jordan on the coefficient rows: `pivot[j]` is the row solved for joint j.
@@ -750,9 +756,9 @@ impl Elimination {
                         if j == p || pivot[j].is_some() || coefficient == 0.0 {
                             continue;
                         }
-                        // Both exist: free positions, an interior knot, a kept joint (the
-                        // proptest below checks every coupling on the result).
-                        let cj = kind(layout, k, j).expect("interior knot, free positions");
+                        // Both exist: the same kind of variable at an interior knot, a kept
+                        // joint (the proptest below checks every coupling on the result).
+                        let cj = kind(layout, k, j).expect("interior knot, same kind");
                         let f = -coefficient * scale[cj] / scale[cp];
                         terms[cp].push((column[cj].expect("a kept joint"), f));
                     }
@@ -1031,6 +1037,10 @@ mod tests {
         let mut worst = 0.0f64;
         for k in 1..layout.m {
             for kind in kinds {
+                // Fixed knots have no position variables.
+                if kind(layout, k, 0).is_none() {
+                    continue;
+                }
                 for c in couplings {
                     let r: f64 = (0..layout.dof)
                         .map(|j| {
@@ -1065,6 +1075,16 @@ mod tests {
             assert!(e.column[layout.position(k, 4).unwrap()].is_none());
             assert!(e.column[layout.acceleration(k, 1).unwrap()].is_some());
         }
+        // Fixed knots: their velocities and accelerations alone.
+        let fixed = Layout {
+            free_positions: false,
+            ..layout
+        };
+        let e = Elimination::new(&fixed, &couplings, &vec![1.0; fixed.len()]).unwrap();
+        assert_eq!(e.columns, 3 + 2 * 2 * 3);
+        assert!(e.column[fixed.velocity(1, 4).unwrap()].is_none());
+        assert!(e.column[fixed.acceleration(2, 3).unwrap()].is_none());
+        assert!(e.column[fixed.acceleration(2, 2).unwrap()].is_some());
     }
 
     proptest! {
@@ -1076,8 +1096,9 @@ mod tests {
             scales in proptest::collection::vec(0.1f64..10.0, 64),
             x in proptest::collection::vec(-1.0f64..1.0, 64),
             repeat in any::<bool>(),
+            free_positions in any::<bool>(),
         ) {
-            let layout = Layout { m: 3, dof: 4, free_positions: true };
+            let layout = Layout { m: 3, dof: 4, free_positions };
             let mut couplings: Vec<LinearCoupling> = raw
                 .iter()
                 .map(|c| LinearCoupling::new(c.clone(), 0.0).unwrap())
