@@ -6,7 +6,8 @@
 //! `STUDY_VERBOSE=1` prints every scene, `STUDY_TOML=K` prints scene K's file only,
 //! `STUDY_LIMIT=L` gives every joint the position limits ±L deg instead of ±180 deg,
 //! `STUDY_MOTION=M` sets `timing.motion` instead of the default `optimal`, `STUDY_JERK=J`
-//! gives every joint the jerk limit J deg/s³).
+//! gives every joint the jerk limit J deg/s³, `STUDY_TILT=1` prints every verified plan's
+//! largest tool tilt from straight down, by FK).
 //!
 //! Each scene: the arm (standard D-H, 3 cm links, Table 1-like limits) over the ground, the
 //! tool pointing down at start and goal 5 cm above the ground, 30 to 70 cm from the base
@@ -102,6 +103,7 @@ fn main() {
         .and_then(|a| a.parse().ok())
         .unwrap_or(60);
     let verbose = std::env::var_os("STUDY_VERBOSE").is_some();
+    let tilts = std::env::var_os("STUDY_TILT").is_some();
     if let Some(k) = std::env::var("STUDY_TOML")
         .ok()
         .and_then(|v| v.parse().ok())
@@ -136,6 +138,24 @@ fn main() {
             match run::plan(&s) {
                 Ok(o) if o.verified() => {
                     totals.push(o.timing.total());
+                    if tilts {
+                        // The tool's largest tilt from straight down, by FK at 1 kHz (the
+                        // tool-free route's too, which verification does not read).
+                        let mut worst: f64 = 0.0;
+                        for x in o.trajectory.sample(1000.0).unwrap_or_default() {
+                            if let Ok(frame) = o.robot.chain().fk(&x.position) {
+                                let z = frame.matrix3.z_axis;
+                                let down = glam::DVec3::NEG_Z;
+                                worst = worst.max(z.cross(down).length().atan2(z.dot(down)));
+                            }
+                        }
+                        println!(
+                            "scene {k}: tool tilt up to {:.2} deg, route {:?}, ran {:?}",
+                            worst.to_degrees(),
+                            o.planner_used,
+                            o.timing.ran(s.timing.motion)
+                        );
+                    }
                     if let Some(f) = &o.timing.fallback {
                         *fallbacks.entry(format!("{:?}", f.motion)).or_default() += 1;
                         if verbose {

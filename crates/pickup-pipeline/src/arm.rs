@@ -135,8 +135,44 @@ pub struct Ground {
     pub ends: [DVec3; 2],
 }
 
+/// A tool held along the motion: its approach (z) axis within `max_tilt` of the one the task
+/// asks for (`task.tool`: pointing down tilted by `pitch` away from the base axis, the
+/// convention of [`dh_kin::PitchYawTarget::approach`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeldTool {
+    /// Tool pitch (rad; 0 points straight down).
+    pub pitch: f64,
+    /// Most tilt from the asked approach (rad, in `(0, pi/2]`).
+    pub max_tilt: f64,
+}
+
+impl HeldTool {
+    /// The approach (unit vector) asked with the tool point at `tip` (m): straight down for
+    /// pitch 0; otherwise tilted away from the base axis, `None` on it (no azimuth).
+    #[must_use]
+    pub fn asked_approach(&self, tip: DVec3) -> Option<DVec3> {
+        if self.pitch == 0.0 {
+            return Some(DVec3::NEG_Z);
+        }
+        dh_kin::PitchYawTarget::new(tip, self.pitch, 0.0)
+            .approach()
+            .ok()
+    }
+
+    /// The tilt (rad, in `[0, pi]`) of the tool frame `frame` (its z axis the approach)
+    /// from the asked approach at its origin; NaN where that is undefined.
+    #[must_use]
+    pub fn tilt(&self, frame: &glam::DAffine3) -> f64 {
+        let z = frame.matrix3.z_axis;
+        match self.asked_approach(frame.translation) {
+            Some(d) => z.cross(d).length().atan2(z.dot(d)),
+            None => f64::NAN,
+        }
+    }
+}
+
 /// The whole-arm clearance model of one scene: the robot's chain and link radius, the
-/// obstacles, the ground and the required clearance.
+/// obstacles, the ground, the required clearance and the tool's orientation, if held.
 #[derive(Clone)]
 pub struct ArmModel<'a> {
     chain: &'a Chain,
@@ -151,6 +187,7 @@ pub struct ArmModel<'a> {
     clearance: f64,
     base_points: usize,
     self_pairs: Vec<(usize, usize)>,
+    held: Option<HeldTool>,
 }
 
 impl std::fmt::Debug for ArmModel<'_> {
@@ -162,6 +199,7 @@ impl std::fmt::Debug for ArmModel<'_> {
             .field("clearance", &self.clearance)
             .field("base_points", &self.base_points)
             .field("self_pairs", &self.self_pairs)
+            .field("held", &self.held)
             .finish()
     }
 }
@@ -247,7 +285,20 @@ impl<'a> ArmModel<'a> {
             clearance,
             base_points,
             self_pairs,
+            held: None,
         })
+    }
+
+    /// The same model with the tool held as `held` says (`None`: free to tilt).
+    #[must_use]
+    pub fn with_held_tool(self, held: Option<HeldTool>) -> Self {
+        Self { held, ..self }
+    }
+
+    /// The tool's orientation the motion must keep, if any ([`ArmModel::with_held_tool`]).
+    #[must_use]
+    pub fn held_tool(&self) -> Option<HeldTool> {
+        self.held
     }
 
     /// The same model where obstacle `i` is `obstacles[keys[i]]` of the file (when the

@@ -28,7 +28,7 @@ use glam::DVec3;
 use quintic::spline::GRADIENT_STEP;
 use quintic::{ConfigConstraint, LinearCoupling, QuinticError};
 
-use crate::arm::{ArmModel, Contact, point_segment_distance};
+use crate::arm::{ArmModel, Contact, HeldTool, point_segment_distance};
 use crate::robot::Robot;
 use crate::scenario::ToolSpec;
 
@@ -39,6 +39,8 @@ pub struct ArmClearance<'a> {
     points: RefCell<Vec<DVec3>>,
     /// A tool path (m) and the tolerance (m) the tool must stay within of it, if any.
     band: Option<(Vec<DVec3>, f64)>,
+    /// The held tool whose tilt is a reading ([`ArmClearance::with_tilt_reading`]), if any.
+    tilt: Option<HeldTool>,
     /// Readings already computed, by configuration (the optimiser asks again for the
     /// same ones: a rejected step's next subproblem linearises at the same iterate).
     clearances: RefCell<HashMap<Vec<u64>, f64>>,
@@ -62,6 +64,7 @@ impl<'a> ArmClearance<'a> {
             model,
             points: RefCell::new(Vec::new()),
             band: None,
+            tilt: None,
             clearances: RefCell::new(HashMap::new()),
             gradients: RefCell::new(HashMap::new()),
         }
@@ -76,7 +79,25 @@ impl<'a> ArmClearance<'a> {
         self.gradients.borrow_mut().clear();
         Self { band, ..self }
     }
+
+    /// The same constraint that also holds the model's tool ([`ArmModel::held_tool`]) within
+    /// its `max_tilt`, as the reading `TILT_LENGTH * (max_tilt - tilt)` (m; a custom chain,
+    /// whose approach is not linear in its joints, so that no coupling can hold it). `on`
+    /// false, or a model whose tool is free, leaves it as it is.
+    #[must_use]
+    pub fn with_tilt_reading(self, on: bool) -> Self {
+        self.clearances.borrow_mut().clear();
+        self.gradients.borrow_mut().clear();
+        let tilt = if on { self.model.held_tool() } else { None };
+        Self { tilt, ..self }
+    }
 }
+
+/// Metres of the constraint's reading per radian of tilt margin
+/// ([`ArmClearance::with_tilt_reading`]): 1 m/rad, a degree of margin reads 17.5 mm. The
+/// reading is the smallest of the arm's, the band's and the tilt's, so the optimiser sees
+/// the tilt where its margin is below the arm's clearance.
+pub const TILT_LENGTH: f64 = 1.0;
 
 /// Distance (m) from `p` to the polyline `path` (`+inf` for an empty one).
 fn polyline_distance(p: DVec3, path: &[DVec3]) -> f64 {
@@ -138,6 +159,8 @@ enum Active {
     Arm(Contact),
     /// The path band.
     Band,
+    /// The held tool's tilt.
+    Tilt,
 }
 
 /// Entries of each cache of [`ArmClearance`] before it is emptied (bounds its memory).
@@ -162,6 +185,7 @@ impl ArmClearance<'_> {
             .worst(self.model.clearance())
             .map_or(f64::INFINITY, |(shortfall, _)| shortfall);
         arm.min(self.band_reading(&points))
+            .min(self.tilt_reading(q))
     }
 
     /// The gradient of the active reading into `out` (see [`ConfigConstraint::gradient`]):
@@ -175,15 +199,34 @@ impl ArmClearance<'_> {
             return false;
         }
         let band = self.band_reading(&points);
+        let tilt = self.tilt_reading(q);
         let arm = self
             .model
             .check_points(&points)
             .worst(self.model.clearance());
         let active = match arm {
-            Some((value, reading)) if value <= band => Active::Arm(reading.contact),
-            _ if band.is_finite() => Active::Band,
+            Some((value, reading)) if value <= band && value <= tilt => {
+                Active::Arm(reading.contact)
+            }
+            _ if band.is_finite() && band <= tilt => Active::Band,
+            _ if tilt.is_finite() => Active::Tilt,
             _ => return false,
         };
+        if let Active::Tilt = active {
+            // Forward kinematics only: central differences of the tilt reading alone.
+            drop(points);
+            let mut x = q.to_vec();
+            for (j, o) in out.iter_mut().enumerate() {
+                let step = GRADIENT_STEP * q[j].abs().max(1.0);
+                x[j] = q[j] + step;
+                let up = self.tilt_reading(&x);
+                x[j] = q[j] - step;
+                let down = self.tilt_reading(&x);
+                x[j] = q[j];
+                *o = (up - down) / (2.0 * step);
+            }
+            return out.iter().all(|g| g.is_finite());
+        }
         let count = points.len();
         let mut x = q.to_vec();
         let mut moved = Vec::with_capacity(count);
@@ -216,6 +259,7 @@ impl ArmClearance<'_> {
         let reading = |points: &[DVec3]| -> f64 {
             match active {
                 Active::Band => self.band_reading(points),
+                Active::Tilt => f64::NAN,
                 Active::Arm(Contact::Ground { .. } | Contact::Tip) => self
                     .model
                     .ground_reading(points)
@@ -299,6 +343,21 @@ impl ArmClearance<'_> {
         match (&self.band, points.last()) {
             (Some((path, tolerance)), Some(&tip)) => tolerance - polyline_distance(tip, path),
             _ => f64::INFINITY,
+        }
+    }
+
+    /// The tilt reading at `q` (m, [`TILT_LENGTH`] per radian of margin); `+inf` without
+    /// it, `-inf` where the kinematics reject `q` or the tilt is undefined.
+    fn tilt_reading(&self, q: &[f64]) -> f64 {
+        let Some(held) = self.tilt else {
+            return f64::INFINITY;
+        };
+        match self.model.chain().fk(q) {
+            Ok(frame) => {
+                let r = TILT_LENGTH * (held.max_tilt - held.tilt(&frame));
+                if r.is_nan() { f64::NEG_INFINITY } else { r }
+            }
+            Err(_) => f64::NEG_INFINITY,
         }
     }
 }
@@ -471,6 +530,58 @@ mod tests {
         assert_gradient_matches_central_differences(&ArmClearance::new(&model), q);
     }
 
+    /// With the tilt reading, a configuration whose tool is tipped reads
+    /// `TILT_LENGTH * (max_tilt - tilt)` where nothing else is nearer (the tilt by FK here),
+    /// its gradient is the reading's own, and without the reading (or with a free tool) the
+    /// clearance is the arm's alone.
+    #[test]
+    fn the_tilt_reading_is_the_held_tools_margin_with_its_gradient() {
+        let robot = Robot::from_spec(&crate::scenario::RobotSpec::paper()).unwrap();
+        let fields: Vec<&dyn DistanceField> = Vec::new();
+        // 1 deg: a margin of 0.5 deg reads 8.7 mm, below the arm's self-collision slack.
+        let held = crate::arm::HeldTool {
+            pitch: 0.0,
+            max_tilt: 1f64.to_radians(),
+        };
+        let model = ArmModel::new(robot.chain(), &fields, 0.0, 0.0)
+            .unwrap()
+            .with_held_tool(Some(held));
+        let arm = robot.pitch_yaw().unwrap();
+        let mut q = arm
+            .ik(&PitchYawTarget::new(DVec3::new(0.45, 0.1, 0.1), 0.0, 0.0))
+            .unwrap()[0]
+            .q;
+        q[3] += 0.5f64.to_radians();
+        let c = ArmClearance::new(&model).with_tilt_reading(true);
+        let z = robot.chain().fk(&q).unwrap().matrix3.z_axis;
+        let tilt = z.cross(DVec3::NEG_Z).length().atan2(z.dot(DVec3::NEG_Z));
+        assert!((tilt - 0.5f64.to_radians()).abs() < 1e-12, "{tilt}");
+        let want = TILT_LENGTH * (held.max_tilt - tilt);
+        assert!(
+            (c.clearance(&q) - want).abs() < 1e-12,
+            "{} vs {want}",
+            c.clearance(&q)
+        );
+        assert_gradient_matches_central_differences(&c, q);
+        // The pitch joints move the tilt one for one, the base joint not at all.
+        let mut g = [0.0; 5];
+        c.gradient(&q, &mut g);
+        for j in 1..4 {
+            assert!((g[j] + TILT_LENGTH).abs() < 1e-6, "joint {j}: {g:?}");
+        }
+        assert!(g[0].abs() < 1e-6, "{g:?}");
+        let arm_alone = ArmClearance::new(&model).clearance(&q);
+        assert!(arm_alone > want + 0.01, "{arm_alone}");
+        let free = ArmModel::new(robot.chain(), &fields, 0.0, 0.0).unwrap();
+        assert_eq!(
+            ArmClearance::new(&free)
+                .with_tilt_reading(true)
+                .clearance(&q)
+                .to_bits(),
+            arm_alone.to_bits()
+        );
+    }
+
     #[test]
     fn paper_arm_couplings_hold_at_the_start_and_custom_chains_are_refused() {
         let robot = Robot::from_spec(&crate::scenario::RobotSpec::paper()).unwrap();
@@ -479,6 +590,7 @@ mod tests {
             yaw: 0.0,
             constrain_approach: true,
             hold: true,
+            max_tilt: crate::scenario::DEFAULT_MAX_TILT,
         };
         let q = [0.3, -0.2, 0.9, -0.4, 0.1];
         let couplings = tool_couplings(&robot, tool, &q).unwrap();

@@ -706,6 +706,7 @@ fn ik(
                 yaw: target.yaw,
                 constrain_approach: !free,
                 hold: true,
+                max_tilt: pickup_pipeline::scenario::DEFAULT_MAX_TILT,
             };
             // Every distinct shape numeric IK finds ("numeric 1", "numeric 2", ...; one
             // alone is "numeric"), the first where a path from this point starts.

@@ -982,7 +982,7 @@ fn moments(o: &Outcome) -> Moments {
             let t = finding.site.time();
             let joint = match finding.site {
                 Site::Joint { joint, .. } => joint + 1,
-                Site::Approach { .. } => 0,
+                Site::Approach { .. } | Site::Tool { .. } => 0,
             };
             let (obstacle, piece) = match finding.site {
                 Site::Approach {
@@ -993,7 +993,7 @@ fn moments(o: &Outcome) -> Moments {
             };
             let depth = match finding.site {
                 Site::Approach { sampled, .. } => f.length(-sampled),
-                Site::Joint { .. } => String::new(),
+                Site::Joint { .. } | Site::Tool { .. } => String::new(),
             };
             let collision = finding.evidence == Evidence::Collision;
             match finding.check {
@@ -1025,6 +1025,7 @@ fn moments(o: &Outcome) -> Moments {
                     (t, label, None)
                 }
                 Check::Position => (t, format!("joint {joint} beyond its position limits"), None),
+                Check::ToolTilt => (t, "tool tilted beyond its limit".to_string(), None),
                 _ => {
                     let name = match finding.check {
                         Check::Velocity => "velocity",

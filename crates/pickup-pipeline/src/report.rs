@@ -384,6 +384,16 @@ pub struct JsonVerification {
     pub within_limits: bool,
     /// Smallest distance of any joint to its position limits (angle unit, exact).
     pub min_position_margin: Option<f64>,
+    /// Largest tilt of the held tool's approach at the samples (angle unit); absent where
+    /// the motion does not hold the tool.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_tool_tilt: Option<f64>,
+    /// Certified upper bound of that tilt between samples (angle unit).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_tool_tilt_bound: Option<f64>,
+    /// The most tilt allowed (angle unit, `task.tool.max_tilt`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_tilt: Option<f64>,
     /// Samples checked.
     pub samples: usize,
     /// Sample rate (Hz).
@@ -452,6 +462,7 @@ fn finding_json(finding: &Finding, f: &Format) -> JsonFailure {
             out.joint = Some(joint + 1);
             out.segment = Some(segment + 1);
         }
+        Site::Tool { sampled, .. } => out.sampled = Some(q.number(f, sampled)),
         Site::Approach {
             contact, sampled, ..
         } => {
@@ -588,6 +599,9 @@ pub fn json(o: &Outcome) -> JsonReport {
             collision_free: v.collision_free(),
             within_limits: v.within_limits(),
             min_position_margin: v.position_margin.map(|p| f.angle_number(p.margin)),
+            max_tool_tilt: v.tool_tilt.map(|t| f.angle_number(t.tilt)),
+            max_tool_tilt_bound: v.tool_tilt.map(|t| f.angle_number(t.upper_bound)),
+            max_tilt: v.tool_tilt.map(|t| f.angle_number(t.max_tilt)),
             samples: v.samples,
             sample_rate: s.output.sample_rate,
             violations: v.violations(s.units),
@@ -953,7 +967,7 @@ pub fn write_failed(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::verify::{Approach, BodyApproach, LimitUse, PositionMargin};
+    use crate::verify::{Approach, BodyApproach, LimitUse, PositionMargin, ToolTilt};
 
     /// Experiment 2's file (cm, deg), for its units.
     fn scenario() -> Scenario {
@@ -1032,6 +1046,12 @@ mod tests {
                     second: 3,
                 },
             }),
+            tool_tilt: Some(ToolTilt {
+                tilt: 0.05,
+                upper_bound: 0.06,
+                time: 0.9,
+                max_tilt: 2f64.to_radians(),
+            }),
         }
     }
 
@@ -1053,7 +1073,8 @@ mod tests {
                 "tool-clearance",
                 "arm-clearance",
                 "ground-clearance",
-                "self-collision"
+                "self-collision",
+                "tool-tilt"
             ]
         );
         let messages: Vec<&str> = json.iter().map(|f| f.message.as_str()).collect();
@@ -1067,6 +1088,7 @@ mod tests {
                 "tool-clearance" => "tool point",
                 "arm-clearance" => "arm piece 3",
                 "ground-clearance" => "the ground",
+                "tool-tilt" => "the tool tilts 2.865 deg",
                 _ => "itself",
             };
             assert!(message.contains(word), "{kind}: {message}");
@@ -1130,6 +1152,7 @@ mod tests {
         });
         v.ground = None;
         v.self_collision = None;
+        v.tool_tilt = None;
         assert!(v.within_limits());
         assert!(!v.collision_free());
         let json = violation_failures(&s, &v);
@@ -1154,6 +1177,12 @@ mod tests {
         });
         v.ground = None;
         v.self_collision = None;
+        // A held tool within its tilt, at the allowance exactly.
+        v.tool_tilt = v.tool_tilt.map(|t| ToolTilt {
+            tilt: 0.01,
+            upper_bound: t.max_tilt,
+            ..t
+        });
         assert!(v.within_limits() && v.collision_free());
         assert!(violation_failures(&s, &v).is_empty());
         assert!(v.violations(s.units).is_empty());

@@ -540,6 +540,7 @@ mod tests {
             yaw: 0.0,
             constrain_approach: true,
             hold: true,
+            max_tilt: crate::scenario::DEFAULT_MAX_TILT,
         };
         let point = DVec3::new(0.25, 0.1, 0.05);
         let arm = robot.pitch_yaw().expect("paper arm");

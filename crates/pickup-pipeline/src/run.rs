@@ -13,9 +13,9 @@ use quintic::Trajectory;
 
 use crate::Diagnostic;
 use crate::arm::{
-    ArmError, ArmModel, Contact, Ground, ToolSpaceArm, piece_name, point_segment_distance,
+    ArmError, ArmModel, Contact, Ground, HeldTool, ToolSpaceArm, piece_name, point_segment_distance,
 };
-use crate::clearance_oracle::{ArmClearance, tool_couplings};
+use crate::clearance_oracle::{ArmClearance, CouplingError, tool_couplings};
 use crate::joint_plan::{ArmSpace, plan_held_joint_space, plan_joint_space};
 use crate::robot::{IkStart, Robot};
 use crate::scenario::{
@@ -463,6 +463,57 @@ fn segment_deviations(
     Ok(worst)
 }
 
+/// Largest sampled tilt (rad) of the held tool ([`ArmModel::held_tool`]) in each segment
+/// of `trajectory` through `joints`; zeros where the tool is free, and in a segment whose
+/// ends already tilt beyond `max_tilt` (splitting it cannot help: its points do not hold
+/// the tool).
+fn segment_tilts(
+    model: &ArmModel<'_>,
+    trajectory: &Trajectory,
+    joints: &[Vec<f64>],
+    rate_hz: f64,
+) -> Result<Vec<f64>, PipelineError> {
+    let mut worst = vec![0.0f64; joints.len().saturating_sub(1)];
+    let Some(held) = model.held_tool() else {
+        return Ok(worst);
+    };
+    if worst.is_empty() {
+        return Ok(worst);
+    }
+    let holds = |q: &[f64]| {
+        model
+            .chain()
+            .fk(q)
+            .is_ok_and(|frame| held.tilt(&frame) <= held.max_tilt)
+    };
+    let held_ends: Vec<bool> = joints
+        .windows(2)
+        .map(|w| holds(&w[0]) && holds(&w[1]))
+        .collect();
+    let starts = trajectory.segment_starts();
+    for sample in trajectory.sample(rate_hz)? {
+        let seg = starts
+            .partition_point(|&s| s <= sample.t)
+            .saturating_sub(1)
+            .min(worst.len() - 1);
+        if !held_ends[seg] {
+            continue;
+        }
+        let frame = model
+            .chain()
+            .fk(&sample.position)
+            .map_err(|e| PipelineError::Verify(e.into()))?;
+        let tilt = held.tilt(&frame);
+        // NaN (no asked approach on the base axis) splits as a tilt past any limit.
+        worst[seg] = if tilt.is_nan() {
+            f64::INFINITY
+        } else {
+            worst[seg].max(tilt)
+        };
+    }
+    Ok(worst)
+}
+
 /// Largest sampled distance (m) of the tool, moving along the joint-space line from
 /// `qa` to `qb`, from the segment `a`-`b`.
 fn joint_line_deviation(robot: &Robot, qa: &[f64], qb: &[f64], a: DVec3, b: DVec3) -> f64 {
@@ -797,6 +848,7 @@ fn time_path_within(
     let (path, joints, mut timing, trajectory) = time_path_refined(
         scenario,
         robot,
+        model,
         &limits,
         &timing_spec,
         (path, joints),
@@ -808,11 +860,36 @@ fn time_path_within(
     Ok((path, joints, timing, trajectory))
 }
 
+/// The tool's couplings ([`tool_couplings`]) that every configuration of `joints` keeps
+/// within [`quintic::SMOOTH_COUPLING_TOLERANCE`]: what a `smooth` motion through them holds
+/// along the way. None for a custom chain or a free tool; a coupling that some
+/// configuration breaks (a yaw unwrapped by a turn, which leaves the tool's approach as it
+/// is) is left out.
+fn kept_couplings(
+    robot: &Robot,
+    tool: crate::scenario::ToolSpec,
+    joints: &[Vec<f64>],
+) -> Vec<quintic::LinearCoupling> {
+    let Some(first) = joints.first() else {
+        return Vec::new();
+    };
+    tool_couplings(robot, tool, first)
+        .unwrap_or_default()
+        .into_iter()
+        .filter(|c| {
+            joints
+                .iter()
+                .all(|q| c.residual(q).abs() <= quintic::SMOOTH_COUPLING_TOLERANCE)
+        })
+        .collect()
+}
+
 /// The timing loop of [`time_path_within`] for a motion other than `optimal` (`timing`).
 #[allow(clippy::too_many_arguments)]
 fn time_path_refined(
     scenario: &Scenario,
     robot: &Robot,
+    model: &ArmModel<'_>,
     limits: &[quintic::Limits],
     timing_spec: &crate::scenario::TimingSpec,
     (mut path, mut joints): (Vec<DVec3>, Vec<Vec<f64>>),
@@ -823,7 +900,8 @@ fn time_path_refined(
     let rate = scenario.output.sample_rate;
     let mut rounds = 0;
     loop {
-        let timing = time_path(timing_spec, &joints, limits)?;
+        let couplings = kept_couplings(robot, scenario.task.tool, &joints);
+        let timing = time_path(timing_spec, &joints, limits, &couplings)?;
         let trajectory = Trajectory::new(
             &joints,
             &timing.durations(),
@@ -841,10 +919,17 @@ fn time_path_refined(
         }
         rounds += 1;
         let deviations = segment_deviations(robot, &trajectory, &path, rate)?;
-        if deviations.iter().all(|&d| d <= tolerance) || path.len() >= MAX_PATH_POINTS {
+        let tilts = segment_tilts(model, &trajectory, &joints, rate)?;
+        let split: Vec<bool> = deviations
+            .iter()
+            .zip(&tilts)
+            .map(|(&d, &t)| {
+                d > tolerance || t > model.held_tool().map_or(f64::INFINITY, |h| h.max_tilt)
+            })
+            .collect();
+        if split.iter().all(|&s| !s) || path.len() >= MAX_PATH_POINTS {
             return Ok((path, joints, timing, trajectory));
         }
-        let split: Vec<bool> = deviations.iter().map(|&d| d > tolerance).collect();
         (path, joints) = refine(&path, &joints, &split)?;
     }
 }
@@ -861,8 +946,13 @@ fn optimal_attempt(
     joints: &[Vec<f64>],
 ) -> Result<(PathTiming, Trajectory, Vec<Vec<f64>>), String> {
     let rate = scenario.output.sample_rate;
-    let couplings = tool_couplings(robot, scenario.task.tool, &joints[0])
-        .map_err(|e| format!("`optimal` does not apply: {e}; timed as `smooth`"))?;
+    // A custom chain's held tool is not linear in its joints: its tilt is held by the
+    // constraint instead of couplings (and verified, as every held motion's).
+    let (couplings, tilt_reading) = match tool_couplings(robot, scenario.task.tool, &joints[0]) {
+        Ok(couplings) => (couplings, false),
+        Err(CouplingError::NotLinear) => (Vec::new(), true),
+        Err(e) => return Err(format!("`optimal` does not apply: {e}; timed as `smooth`")),
+    };
     let band = scenario
         .planner
         .path_tolerance
@@ -875,7 +965,9 @@ fn optimal_attempt(
             Ok((path, tolerance))
         })
         .transpose()?;
-    let constraint = ArmClearance::new(model).with_path_band(band);
+    let constraint = ArmClearance::new(model)
+        .with_path_band(band)
+        .with_tilt_reading(tilt_reading);
     let mut certify = |s: &quintic::Spline| {
         verify(robot, s.trajectory(), model, rate)
             .is_ok_and(|v| v.within_limits() && v.collision_free())
@@ -1122,6 +1214,7 @@ fn rest_to_rest_on_edges(
     let (path, joints, mut timing, trajectory) = time_path_refined(
         scenario,
         robot,
+        model,
         &robot.rate_limits(),
         &timing_spec,
         (path, joints),
@@ -1477,14 +1570,15 @@ fn plan_joint_route(
     // The tool-free route's motion is free to tilt the tool too (any chain): `optimal` then
     // applies without couplings, where it could not hold a custom chain's tool and the
     // paper's arm's couplings would contradict the tilting path.
-    let freed;
-    let scenario = if hold || !scenario.task.tool.hold {
-        scenario
+    let (freed, free_model);
+    let (scenario, model) = if hold || !scenario.task.tool.hold {
+        (scenario, model)
     } else {
         let mut s = scenario.clone();
         s.task.tool.hold = false;
         freed = s;
-        &freed
+        free_model = model.clone().with_held_tool(None);
+        (&freed, &free_model)
     };
     execute_joints(
         scenario,
@@ -1597,7 +1691,13 @@ pub(crate) fn arm_model<'a>(
             })
             .map_err(|e| invalid("obstacles", e))?;
     }
-    Ok(model)
+    let tool = scenario.task.tool;
+    Ok(
+        model.with_held_tool(tool.held_tilt().map(|max_tilt| HeldTool {
+            pitch: tool.pitch,
+            max_tilt,
+        })),
+    )
 }
 
 /// Problems with the arm at the start and the goal: for each end, when every allowed

@@ -468,6 +468,16 @@ pub fn verdict(o: &Outcome) -> Verdict {
         )),
         _ => lines.push("clearance: no obstacle".into()),
     }
+    if let Some(t) = v.tool_tilt {
+        lines.push(format!(
+            "tool tilt max {} (certified <= {}; held within {}, `task.tool.max_tilt`)",
+            f.angle(t.tilt),
+            f.angle(t.upper_bound),
+            f.angle(t.max_tilt)
+        ));
+    } else if o.scenario.task.tool.held_tilt().is_some() {
+        lines.push("tool free to tilt on this route (no route that holds it was found)".into());
+    }
     let passed = o.verified();
     if passed {
         lines.push("VERIFIED: within limits and collision-free".into());
@@ -524,6 +534,7 @@ mod tests {
             self_collision: None,
             required_clearance: 0.0,
             position_margin: None,
+            tool_tilt: None,
         }
     }
 

@@ -521,6 +521,7 @@ pub fn time_path(
     spec: &TimingSpec,
     joints: &[Vec<f64>],
     limits: &[Limits],
+    couplings: &[quintic::LinearCoupling],
 ) -> Result<PathTiming, TimingError> {
     let dof = limits.len();
     let states = |velocities: &[Vec<f64>], i: usize| -> Vec<State> {
@@ -552,7 +553,7 @@ pub fn time_path(
             spline: None,
             fallback: None,
         }),
-        Motion::Smooth => smooth_path(spec, joints, limits),
+        Motion::Smooth => smooth_path(spec, joints, limits, couplings),
         // Without the arm there is no constraint to move the knots under: `optimal_path`.
         motion @ Motion::Optimal => Err(TimingError::MotionUnavailable { motion }),
         Motion::Via => {
@@ -684,8 +685,14 @@ fn smooth_path(
     spec: &TimingSpec,
     joints: &[Vec<f64>],
     limits: &[Limits],
+    couplings: &[quintic::LinearCoupling],
 ) -> Result<PathTiming, TimingError> {
-    let spline = quintic::smooth(joints, limits, &quintic::SplineOptions::default())?;
+    let spline = quintic::smooth_coupled(
+        joints,
+        limits,
+        couplings,
+        &quintic::SplineOptions::default(),
+    )?;
     spline_timing(spec, &spline, limits)
 }
 
@@ -1027,10 +1034,10 @@ mod tests {
                 method,
                 ..s.timing.clone()
             };
-            let unbounded = time_path(&spec, &joints, &[free]).expect("timed");
+            let unbounded = time_path(&spec, &joints, &[free], &[]).expect("timed");
             let (_, hi) = sampled_span(&joints, &unbounded);
             assert!(hi > 1.0 + 1e-6, "{method:?}: the premise: {hi}");
-            let kept = time_path(&spec, &joints, &[ranged]).expect("timed");
+            let kept = time_path(&spec, &joints, &[ranged], &[]).expect("timed");
             let (lo, hi) = sampled_span(&joints, &kept);
             assert!(lo >= -1e-9 && hi <= 1.0 + 1e-9, "{method:?}: [{lo}, {hi}]");
             // Still a via motion away from the edge (it passes 0.5 moving, stops at 0.99),
@@ -1104,7 +1111,7 @@ mod tests {
                     free.with_position(lo, hi).expect("range")
                 })
                 .collect();
-            let kept = time_path(&spec, &joints, &limits).expect("timed");
+            let kept = time_path(&spec, &joints, &limits, &[]).expect("timed");
             assert!(
                 !leaves(&joints, &kept, &limits, case),
                 "case {case} leaves a range"
@@ -1117,7 +1124,7 @@ mod tests {
                     ..*l
                 })
                 .collect();
-            let free = time_path(&spec, &joints, &rates).expect("timed");
+            let free = time_path(&spec, &joints, &rates, &[]).expect("timed");
             if leaves(&joints, &free, &limits, case) {
                 left_without_holds += 1;
             }

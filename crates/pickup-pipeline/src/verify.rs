@@ -32,7 +32,7 @@ use apf_plan::certify::{Certificate, IntervalSpec, Reading, Sample, certify_inte
 use glam::DVec3;
 use quintic::Trajectory;
 
-use crate::arm::{ArmModel, ArmReading, Contact};
+use crate::arm::{ArmModel, ArmReading, Contact, HeldTool};
 use crate::display::{self, Format};
 use crate::robot::Robot;
 use crate::scenario::Units;
@@ -117,6 +117,22 @@ pub struct Verification {
     /// Closest approach of two non-adjacent arm pieces (slack, see [`crate::arm`]); `None`
     /// when no pair is checked.
     pub self_collision: Option<BodyApproach>,
+    /// The tool's largest tilt from its held approach ([`crate::arm::HeldTool`]); `None`
+    /// when the motion does not hold the tool.
+    pub tool_tilt: Option<ToolTilt>,
+}
+
+/// The largest tilt of a held tool's approach axis along the motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ToolTilt {
+    /// Largest tilt sampled (rad).
+    pub tilt: f64,
+    /// Certified upper bound of the tilt between samples (rad).
+    pub upper_bound: f64,
+    /// Time of the most tilted sample (s).
+    pub time: f64,
+    /// The most tilt allowed (rad, `task.tool.max_tilt`).
+    pub max_tilt: f64,
 }
 
 /// A closest approach of the arm to the ground or to itself.
@@ -163,11 +179,11 @@ impl Verification {
     /// [`Self::findings`].
     #[must_use]
     pub fn collision_free(&self) -> bool {
-        self.failed_checks().iter().all(|f| f.check.is_limit())
+        self.failed_checks().iter().all(|f| !f.check.is_clearance())
     }
 
     /// Every failed check, in one order (the rate limits, the position limits, the tool's
-    /// clearance, the arm's, the ground, itself), each with its data and its sentence in
+    /// clearance, the arm's, the ground, itself, the held tool's tilt), each with its data and its sentence in
     /// `units` at [`crate::display`] precision; empty exactly when [`Self::within_limits`]
     /// and [`Self::collision_free`] both hold. A sampled penetration is a collision with
     /// its depth; "may touch" only where the samples are clear but the certified bound
@@ -276,6 +292,27 @@ impl Verification {
                 });
             }
         }
+        if let Some(t) = self
+            .tool_tilt
+            .filter(|t| above(t.upper_bound, t.max_tilt + TILT_SLACK))
+        {
+            out.push(Finding {
+                check: Check::ToolTilt,
+                evidence: if above(t.tilt, t.max_tilt + TILT_SLACK) {
+                    Evidence::Violated
+                } else {
+                    Evidence::Inconclusive
+                },
+                quantity: Quantity::Angle,
+                value: t.upper_bound,
+                limit: t.max_tilt,
+                site: Site::Tool {
+                    time: t.time,
+                    sampled: t.tilt,
+                },
+                message: String::new(),
+            });
+        }
         out
     }
 
@@ -331,21 +368,31 @@ pub enum Check {
     Ground,
     /// The slack of two non-adjacent arm pieces below 0.
     SelfCollision,
+    /// A held tool's approach axis tilted beyond `task.tool.max_tilt` (certified between
+    /// samples).
+    ToolTilt,
 }
 
 impl Check {
-    /// A joint limit (velocity, acceleration, jerk, position), not a clearance.
+    /// A limit of the motion: a joint's (velocity, acceleration, jerk, position) or the held
+    /// tool's tilt; not a clearance.
     #[must_use]
     pub fn is_limit(self) -> bool {
+        !self.is_clearance()
+    }
+
+    /// A clearance: the tool's or the arm's from the obstacles, the ground, itself.
+    #[must_use]
+    pub fn is_clearance(self) -> bool {
         matches!(
             self,
-            Self::Velocity | Self::Acceleration | Self::Jerk | Self::Position
+            Self::ToolClearance | Self::ArmClearance | Self::Ground | Self::SelfCollision
         )
     }
 
     /// Its key in `report.json` (`failures[].kind`): `velocity-limit`, `acceleration-limit`,
     /// `jerk-limit`, `position-limit`, `tool-clearance`, `arm-clearance`,
-    /// `ground-clearance`, `self-collision`.
+    /// `ground-clearance`, `self-collision`, `tool-tilt`.
     #[must_use]
     pub fn key(self) -> &'static str {
         match self {
@@ -357,6 +404,7 @@ impl Check {
             Self::ArmClearance => "arm-clearance",
             Self::Ground => "ground-clearance",
             Self::SelfCollision => "self-collision",
+            Self::ToolTilt => "tool-tilt",
         }
     }
 }
@@ -463,6 +511,14 @@ pub enum Site {
         /// Smallest clearance or slack at the samples (m).
         sampled: f64,
     },
+    /// The held tool's orientation: the time of the most tilted sample (s) and its tilt
+    /// (rad).
+    Tool {
+        /// Time of the most tilted sample from the trajectory start (s).
+        time: f64,
+        /// Largest tilt at the samples (rad).
+        sampled: f64,
+    },
 }
 
 impl Site {
@@ -470,7 +526,9 @@ impl Site {
     #[must_use]
     pub fn time(&self) -> f64 {
         match *self {
-            Self::Joint { time, .. } | Self::Approach { time, .. } => time,
+            Self::Joint { time, .. } | Self::Approach { time, .. } | Self::Tool { time, .. } => {
+                time
+            }
         }
     }
 }
@@ -487,7 +545,9 @@ impl Site {
 /// - tool and arm clearance: the certified lower bound between samples, against the required
 ///   clearance `planner.clearance` (fails below it: the required clearance is the contract,
 ///   for the arm as for the tool);
-/// - ground and self: the certified lower bound of the slack, against 0 (fails below it).
+/// - ground and self: the certified lower bound of the slack, against 0 (fails below it);
+/// - the held tool's tilt: the certified upper bound between samples, against
+///   `task.tool.max_tilt` (fails above it by more than [`TILT_SLACK`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Finding {
     /// The check that fails.
@@ -533,6 +593,26 @@ impl Finding {
                     format!(
                         "joint {j} {name} {} exceeds its limit {} in segment {s} at t = {t}",
                         q(self.value),
+                        q(self.limit)
+                    )
+                }
+            }
+            Site::Tool { time, sampled } => {
+                let t = display::time(time);
+                if self.evidence == Evidence::Violated {
+                    format!(
+                        "the tool tilts {} from its held approach at t = {t} (at most {} \
+                         allowed, `task.tool.max_tilt`)",
+                        q(sampled),
+                        q(self.limit)
+                    )
+                } else {
+                    format!(
+                        "the tool may tilt {} from its held approach between samples near \
+                         t = {t} (sampled {}, at most {} allowed; the certified bound is \
+                         inconclusive)",
+                        q(self.value),
+                        q(sampled),
                         q(self.limit)
                     )
                 }
@@ -661,6 +741,13 @@ type Pose = Sample<(usize, Option<usize>), 2>;
 /// channel that does not apply reads `+inf`.
 type BodyPose = Sample<Option<Contact>, 2>;
 
+/// A tilt's tolerance above `task.tool.max_tilt` (rad): rounding of the approach axis.
+pub const TILT_SLACK: f64 = 1e-9;
+
+/// The held tool's tilt of one configuration: `-tilt` (rad) as the one channel's
+/// "clearance", so that [`certify_interval`] bounds it from above.
+type TiltPose = Sample<(), 1>;
+
 /// Most samples verification takes (and `trajectory.csv` holds).
 pub const MAX_SAMPLES: usize = 500_000;
 
@@ -761,20 +848,26 @@ impl ClearanceCheck<'_> {
         Ok((self.pose_of(t, tip, &arm), self.body_pose_of(t, &arm)))
     }
 
-    /// Largest distance any arm point can travel between `ta` and `tb` (m).
-    fn travel(&self, ta: f64, tb: f64) -> f64 {
+    /// The first and last segment (0-based) that `ta..tb` touches.
+    fn segments_of(&self, ta: f64, tb: f64) -> (usize, usize) {
         let starts = self.trajectory.segment_starts();
         let seg = |t: f64| starts.partition_point(|&s| s <= t).saturating_sub(1);
-        let (sa, sb) = (
-            seg(ta),
-            seg(tb).min(self.peak_speed.len().saturating_sub(1)),
-        );
+        let sa = seg(ta);
+        (
+            sa,
+            seg(tb).min(self.peak_speed.len().saturating_sub(1)).max(sa),
+        )
+    }
+
+    /// Largest distance any arm point can travel between `ta` and `tb` (m).
+    fn travel(&self, ta: f64, tb: f64) -> f64 {
+        let (sa, sb) = self.segments_of(ta, tb);
         let speed: f64 = self
             .radii
             .iter()
             .enumerate()
             .map(|(j, r)| {
-                r * self.peak_speed[sa..=sb.max(sa)]
+                r * self.peak_speed[sa..=sb]
                     .iter()
                     .map(|s| s[j])
                     .fold(0.0, f64::max)
@@ -816,6 +909,97 @@ impl ClearanceCheck<'_> {
             cur.contact = contact;
         }
         cur.lower_bound = cur.lower_bound.min(c.lower_bound);
+    }
+
+    /// The tilt pose of configuration `q` at time `t`.
+    fn tilt_pose(&self, held: HeldTool, t: f64, q: &[f64]) -> Result<TiltPose, VerifyError> {
+        let tilt = held.tilt(&self.robot.chain().fk(q)?);
+        Ok(TiltPose {
+            t,
+            readings: [Reading {
+                clearance: -tilt,
+                tag: (),
+            }],
+        })
+    }
+
+    /// How far (rad) the tool's approach can turn from the asked one between `ta` and `tb`:
+    /// the tool frame turns at most at `sum_j vmax_j` (every joint is revolute), and the
+    /// asked approach, where the pitch tilts it away from the base axis, turns with the tool
+    /// point's azimuth, at most `sin|pitch| v / r` (`v` the tool point's speed bound, `r` its
+    /// least distance from the base axis over the interval, from both ends; unbounded, `pi`,
+    /// where that may reach the axis).
+    fn tilt_travel(&self, held: HeldTool, ta: f64, tb: f64) -> f64 {
+        let (sa, sb) = self.segments_of(ta, tb);
+        let turn: f64 = (0..self.radii.len())
+            .map(|j| {
+                self.peak_speed[sa..=sb]
+                    .iter()
+                    .map(|s| s[j])
+                    .fold(0.0, f64::max)
+            })
+            .sum::<f64>()
+            * (tb - ta).abs();
+        if held.pitch == 0.0 {
+            return turn;
+        }
+        let travel = self.travel(ta, tb);
+        let radius = |t: f64| {
+            self.robot
+                .tool_position(&self.trajectory.sample_at(t).position)
+                .map_or(f64::NAN, |p| p.truncate().length())
+        };
+        let r = radius(ta).min(radius(tb)) - 0.5 * travel;
+        if r.is_nan() || r <= 0.0 {
+            return std::f64::consts::PI;
+        }
+        turn + held.pitch.sin().abs() * travel / r
+    }
+
+    /// The tilt of every sample, certified between them (halvings as for the clearances).
+    fn tilt_pass(
+        &mut self,
+        held: HeldTool,
+        samples: &[quintic::Sample],
+    ) -> Result<ToolTilt, VerifyError> {
+        let mut worst = ToolTilt {
+            tilt: 0.0,
+            upper_bound: 0.0,
+            time: 0.0,
+            max_tilt: held.max_tilt,
+        };
+        let spec = IntervalSpec {
+            margins: [-held.max_tilt],
+            lipschitz: 1.0,
+            max_depth: MAX_REFINE_DEPTH,
+            stop_at_failure: false,
+        };
+        let mut previous: Option<TiltPose> = None;
+        for sample in samples {
+            let pose = self.tilt_pose(held, sample.t, &sample.position)?;
+            let prev = previous.unwrap_or(pose);
+            let [c] = certify_interval(
+                &prev,
+                &pose,
+                &spec,
+                &mut |ta, tb| self.tilt_travel(held, ta, tb),
+                &mut |t| {
+                    if !self.spend_probe() {
+                        return Ok(None);
+                    }
+                    self.tilt_pose(held, t, &self.trajectory.sample_at(t).position)
+                        .map(Some)
+                },
+            )?;
+            // `-minimum` is the interval's largest sampled tilt (NaN as `+inf`).
+            if -c.minimum > worst.tilt || c.minimum.is_nan() {
+                worst.tilt = -c.minimum;
+                worst.time = c.at;
+            }
+            worst.upper_bound = worst.upper_bound.max(-c.lower_bound);
+            previous = Some(pose);
+        }
+        Ok(worst)
     }
 
     /// Certifies the interval between two poses (the tool and the arm against the required
@@ -1008,6 +1192,10 @@ pub fn verify_with_probes(
         }
         previous = Some(pose);
     }
+    let tool_tilt = match model.held_tool() {
+        Some(held) => Some(check.tilt_pass(held, &samples)?),
+        None => None,
+    };
     let (tool, links) = (check.tool, check.links);
     let (ground, self_collision) = (check.ground, check.self_collision);
     Ok(Verification {
@@ -1023,5 +1211,6 @@ pub fn verify_with_probes(
         position_margin,
         ground,
         self_collision,
+        tool_tilt,
     })
 }

@@ -93,9 +93,11 @@ fn joint_route(corner_rounds: usize) -> (Attempt, Attempt) {
         )
         .expect("plans")
         .expect("a path");
-        // The first timing of `execute_joints`, before any round.
-        let timed = time_configurations(s, robot, model, &attempt.joints, &Pass::default());
-        let as_they_are = finish_attempt(s, robot, model, attempt.planner.clone(), timed);
+        // The first timing of `execute_joints`, before any round, with the tool free to tilt
+        // as on the route.
+        let free = model.clone().with_held_tool(None);
+        let timed = time_configurations(s, robot, &free, &attempt.joints, &Pass::default());
+        let as_they_are = finish_attempt(s, robot, &free, attempt.planner.clone(), timed);
         (attempt, as_they_are.expect("verifies"))
     })
 }
@@ -301,7 +303,8 @@ fn long_way_round() -> String {
 /// A custom chain's tool path is tried from its fastest start first: the plan's motion is
 /// within 2 % of the fastest verified motion over every start (each timed here on its own;
 /// the order by the path's rest-to-rest bound is a proxy for it), and the first IK
-/// solution's is seconds slower (the premise: IK order would have taken it).
+/// solution's is seconds slower or does not verify (the premise: IK order would have taken
+/// it).
 #[test]
 fn a_custom_chains_tool_path_is_timed_from_its_fastest_start_first() {
     with_scene(&long_way_round(), |s, robot, model, refs| {
@@ -338,7 +341,12 @@ fn a_custom_chains_tool_path_is_timed_from_its_fastest_start_first() {
             .fold(f64::INFINITY, f64::min);
         let total = outcome.timing.total();
         assert!(total <= 1.02 * fastest, "{total} against {totals:?}");
-        let first = totals[0].expect("the first start verifies");
-        assert!(first > total + 1.0, "{first} against {total}");
+        // The premise: IK order would have taken the first start, whose motion is seconds
+        // slower or (its tool swung 90 deg between two path points, a joint turning the
+        // long way round) not verified at all.
+        assert!(
+            totals[0].is_none_or(|first| first > total + 1.0),
+            "{totals:?} against {total}"
+        );
     });
 }

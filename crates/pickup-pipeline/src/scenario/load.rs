@@ -921,6 +921,7 @@ fn task(t: &mut Reader<'_, '_>, given: bool) -> TaskSpec {
         yaw: 0.0,
         constrain_approach: true,
         hold: true,
+        max_tilt: super::model::DEFAULT_MAX_TILT,
     };
     let mut task = TaskSpec {
         start: DVec3::ZERO,
@@ -941,6 +942,11 @@ fn task(t: &mut Reader<'_, '_>, given: bool) -> TaskSpec {
         tool.num("yaw", (Angle, TURN), &mut s.yaw);
         tool.choice("approach", APPROACHES, &mut s.constrain_approach);
         tool.leaf("hold", &mut s.hold);
+        tool.num(
+            "max_tilt",
+            (Angle, PositiveUpTo(std::f64::consts::FRAC_PI_2)),
+            &mut s.max_tilt,
+        );
     }
     task
 }

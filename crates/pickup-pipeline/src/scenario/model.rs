@@ -197,6 +197,24 @@ pub struct ToolSpec {
     /// then searches all five joints at once). With `true` the joint-space route searches the
     /// held configurations first, and lets the tool tilt only where that finds nothing.
     pub hold: bool,
+    /// Most tilt of the tool's approach axis from the asked one along a held motion (rad,
+    /// `tool.max_tilt`, default [`DEFAULT_MAX_TILT`]): verified on every motion that holds
+    /// the tool (the approach met, `hold = true`). The paper's arm holds it exactly (its
+    /// couplings); a custom chain's approach is not linear in its joints, so between its
+    /// configurations the tool may tilt, within this.
+    pub max_tilt: f64,
+}
+
+/// `task.tool.max_tilt` when the file gives none: 2 deg (rad).
+pub const DEFAULT_MAX_TILT: f64 = 2.0 * std::f64::consts::PI / 180.0;
+
+impl ToolSpec {
+    /// The tilt the motion must keep, if it holds the tool: `Some(max_tilt)` when the
+    /// approach is met (`approach = "pitch"`) and held along the motion (`hold = true`).
+    #[must_use]
+    pub fn held_tilt(&self) -> Option<f64> {
+        (self.hold && self.constrain_approach).then_some(self.max_tilt)
+    }
 }
 
 choice!(

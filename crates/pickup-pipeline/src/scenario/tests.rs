@@ -613,3 +613,24 @@ fn task_pick_all_is_a_boolean() {
     let p = tour_problem("pick_all = 1");
     assert_eq!(p[0].key, "task.pick_all", "{p:?}");
 }
+
+/// `task.tool.max_tilt` in the file's angle unit, 2 deg by default, and within (0, 90] deg:
+/// an error names the key, the value and the limit.
+#[test]
+fn the_tool_tilt_key_loads_in_file_units_and_is_bounded() {
+    let s = parse(GENERAL, "g", "g").expect("valid");
+    assert!((s.task.tool.max_tilt - 2f64.to_radians()).abs() < 1e-15);
+    assert_eq!(s.task.tool.held_tilt(), Some(s.task.tool.max_tilt));
+    let with = |tool: &str| NEW_KEYS.replace("tool = { pitch = 0, hold = false }", tool);
+    let s = parse(&with("tool = { max_tilt = 5 }"), "t", "t").expect("valid");
+    assert!((s.task.tool.max_tilt - 5f64.to_radians()).abs() < 1e-15);
+    // Not held: no tilt to keep.
+    let s = parse(&with("tool = { max_tilt = 5, hold = false }"), "t", "t").expect("valid");
+    assert_eq!(s.task.tool.held_tilt(), None);
+    for bad in ["0", "-1", "91"] {
+        let ps = problems(&with(&format!("tool = {{ max_tilt = {bad} }}")));
+        assert_eq!(ps.len(), 1, "{bad}: {ps:?}");
+        assert_eq!(ps[0].key, "task.tool.max_tilt", "{ps:?}");
+        assert!(ps[0].message.contains(bad), "{}", ps[0].message);
+    }
+}

@@ -276,8 +276,8 @@ pub fn text(o: &TourOutcome) -> String {
             l.motion.as_deref().unwrap_or("-")
         );
     }
-    // Each reason once, with the legs it applies to (a custom chain's held tool makes every
-    // leg fall back the same way).
+    // Each reason once, with the legs it applies to (one cause often makes many legs fall
+    // back the same way).
     let mut reasons: Vec<(&str, Vec<String>)> = Vec::new();
     for (i, l) in j.legs.iter().enumerate() {
         let Some(f) = &l.motion_fallback else {

@@ -185,10 +185,21 @@ fn a_six_joint_arm_whose_first_ik_solution_is_under_the_ground_plans_on_another(
         o.planner_used
     );
     assert!(recheck_arm(&o) > 100);
-    // Every path point meets the task's tool orientation (pointing down), re-checked by FK.
-    for q in &o.joints {
+    // The ends meet the task's tool orientation (pointing down) and every sample keeps it
+    // within `task.tool.max_tilt` (the motion is `optimal`, whose knots move off the path
+    // points), re-checked by FK.
+    for q in [&o.joints[0], &o.joints[o.joints.len() - 1]] {
         let pose = o.robot.chain().fk(q).expect("fk");
         assert!(pose.matrix3.z_axis.dot(DVec3::NEG_Z) > 1.0 - 1e-6);
+    }
+    let cos_max = s.task.tool.max_tilt.cos();
+    for sample in o.trajectory.sample(500.0).expect("samples") {
+        let pose = o.robot.chain().fk(&sample.position).expect("fk");
+        assert!(
+            pose.matrix3.z_axis.dot(DVec3::NEG_Z) >= cos_max - 1e-12,
+            "t = {}",
+            sample.t
+        );
     }
     assert_ends_at_the_task(&o, &s);
 }
@@ -397,20 +408,67 @@ fn every_plan_with_exit_0_passes_an_independent_whole_arm_recheck_at_every_sampl
     assert!(samples > 1000, "{samples} samples re-checked");
 }
 
-/// The leg from ball 0 to ball 2 of `scenarios/tour/six-joint-field.toml` (a tour leg:
-/// 8 cm straight up, across, 8 cm straight down, `smooth`): its one start's spline swung
-/// 0.002 deg past joint 1's +180 deg limit, so the leg failed verification. No other start
-/// exists for a leg (it must start in the place's configuration), so that start is timed
-/// again with the motion kept within the joints' ranges, and verifies.
-#[test]
-fn a_leg_whose_smooth_motion_swings_past_a_joint_limit_is_timed_within_the_ranges() {
-    let text = format!(
-        "{}[task]\nstart = [0.5, 0.1, 0.05]\ngoal = [-0.45, 0.2, 0.05]\n\
+/// The text of the leg from ball 0 to ball 2 of `scenarios/tour/six-joint-field.toml`,
+/// `tool` its `task.tool`.
+fn six_joint_leg(tool: &str) -> String {
+    format!(
+        "{}[task]\nstart = [0.5, 0.1, 0.05]\ngoal = [-0.45, 0.2, 0.05]\ntool = {tool}\n\
          [[obstacles]]\nshape = \"ground\"\n\
          [[obstacles]]\nshape = \"box\"\ncenter = [0.0, -0.5, 0.05]\nhalf_extents = [0.06, 0.06, 0.05]\n\
          [timing]\nmotion = \"smooth\"\n[output]\nsample_rate = 100\n",
         test_support::UR5_SHAPED_ROBOT
+    )
+}
+
+/// That leg with the tool held (the default): its path reaches joint 1's +180 deg limit
+/// and the numeric IK turns the arm over between two path points 0.03 mm apart (twice), so
+/// the tool tilts about 90 deg on the way. Verification says so ("tool-tilt"), and the
+/// tilt is re-checked here by FK at the samples.
+#[test]
+fn a_leg_that_turns_the_arm_over_fails_on_the_held_tools_tilt() {
+    let s = scenario::parse(&six_joint_leg("{ hold = true }"), "leg.toml", "leg").expect("valid");
+    let v = run::Verticals {
+        lift: 0.08,
+        descent: 0.08,
+    };
+    let o = run::plan_leg(&s, v).expect("plan");
+    assert!(!o.verified());
+    let findings = o.verification.findings(s.units);
+    let tilt = findings
+        .iter()
+        .find(|f| f.check == pickup_pipeline::verify::Check::ToolTilt)
+        .expect("a tilt finding");
+    assert!(
+        tilt.message.contains("from its held approach"),
+        "{}",
+        tilt.message
     );
+    let worst = o
+        .trajectory
+        .sample(100.0)
+        .expect("samples")
+        .iter()
+        .map(|x| {
+            let z = o.robot.chain().fk(&x.position).expect("fk").matrix3.z_axis;
+            z.cross(DVec3::NEG_Z).length().atan2(z.dot(DVec3::NEG_Z))
+        })
+        .fold(0.0f64, f64::max);
+    assert!(worst > 1.0, "{} deg", worst.to_degrees());
+    let reported = o.verification.tool_tilt.expect("held").tilt;
+    assert!(
+        (reported - worst).abs() < 1e-9,
+        "{reported} against {worst}"
+    );
+}
+
+/// The same leg with the tool free between the balls (as the tour file has it; 8 cm straight
+/// up, across, 8 cm straight down, `smooth`): its one start's spline swung 0.002 deg past
+/// joint 1's +180 deg limit, so the leg failed verification. No other start exists for a
+/// leg (it must start in the place's configuration), so that start is timed again with the
+/// motion kept within the joints' ranges, and verifies.
+#[test]
+fn a_leg_whose_smooth_motion_swings_past_a_joint_limit_is_timed_within_the_ranges() {
+    let text = six_joint_leg("{ hold = false }");
     let s = scenario::parse(&text, "leg.toml", "leg").expect("valid");
     let v = run::Verticals {
         lift: 0.08,

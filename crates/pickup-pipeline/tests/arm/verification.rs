@@ -222,3 +222,86 @@ fn the_console_and_report_json_list_the_same_findings_of_a_failing_plan() {
         assert!(markdown.contains(m), "report.md lacks: {m}");
     }
 }
+
+/// The paper arm's tool, tipped by its wrist pitch joint alone (joint 4) from pointing
+/// straight down: its tilt is that joint's turn, so a trajectory that tips it by `peak`
+/// (rad) and back, in two 0.4 s rest-to-rest segments, tilts it exactly `peak` at 0.4 s.
+fn wrist_tip(robot: &Robot, peak: f64) -> Trajectory {
+    let arm = robot.pitch_yaw().expect("paper arm");
+    let q = arm
+        .ik(&PitchYawTarget::vertical(DVec3::new(0.40, 0.05, 0.10)))
+        .expect("reachable")[0]
+        .q
+        .to_vec();
+    let mut tipped = q.clone();
+    tipped[3] += peak;
+    Trajectory::new(&[q.clone(), tipped, q], &[0.4, 0.4], None, None).expect("trajectory")
+}
+
+/// The tool's tilt from straight down at `q`, by FK here.
+fn tilt_by_fk(robot: &Robot, q: &[f64]) -> f64 {
+    let z = robot.chain().fk(q).expect("fk").matrix3.z_axis;
+    z.cross(DVec3::NEG_Z).length().atan2(z.dot(DVec3::NEG_Z))
+}
+
+#[test]
+fn a_held_tools_tilt_is_sampled_certified_between_samples_and_named() {
+    use pickup_pipeline::arm::HeldTool;
+    use pickup_pipeline::verify::Check;
+    let robot = Robot::from_spec(&RobotSpec::paper()).expect("robot");
+    let fields: &[&dyn DistanceField] = &[];
+    let held = |max_tilt_deg: f64| {
+        ArmModel::new(robot.chain(), fields, 0.0, 0.0)
+            .expect("model")
+            .with_held_tool(Some(HeldTool {
+                pitch: 0.0,
+                max_tilt: max_tilt_deg.to_radians(),
+            }))
+    };
+    // Tipped 1.5 deg and back, held within 2 deg: passes; the samples read the FK tilt,
+    // and the certified bound is above every tilt of a dense scan.
+    let t = wrist_tip(&robot, 1.5f64.to_radians());
+    let v = verify(&robot, &t, &held(2.0), 100.0).expect("verify");
+    assert!(v.within_limits(), "{:?}", v.violations(Units::default()));
+    let tilt = v.tool_tilt.expect("held");
+    let dense = (0..=8000)
+        .map(|k| tilt_by_fk(&robot, &t.sample_at(0.8 * k as f64 / 8000.0).position))
+        .fold(0.0f64, f64::max);
+    assert!((dense - 1.5f64.to_radians()).abs() < 1e-9, "{dense}");
+    assert!(tilt.upper_bound >= dense - 1e-12);
+    assert!(tilt.tilt <= dense + 1e-12 && tilt.tilt > dense - 1e-6);
+    assert!((tilt.time - 0.4).abs() < 1e-9, "{}", tilt.time);
+    // Held within 1 deg: a violation, named, in the file's units.
+    let v = verify(&robot, &t, &held(1.0), 100.0).expect("verify");
+    assert!(!v.within_limits());
+    let f = v.findings(Units::default());
+    assert_eq!(f.len(), 1, "{f:?}");
+    assert_eq!(f[0].check, Check::ToolTilt);
+    assert_eq!(f[0].check.key(), "tool-tilt");
+    assert!(
+        f[0].message
+            .starts_with("the tool tilts 1.500 deg from its held approach at t = 0.4000 s"),
+        "{}",
+        f[0].message
+    );
+    // Sampled at 2 Hz (t = 0, 0.5 s) with no halvings, the peak at 0.4 s is between
+    // samples: inconclusive, not a pass; with halvings it is certified.
+    let v = verify_with_probes(&robot, &t, &held(2.0), 2.0, 0).expect("verify");
+    let f = v.findings(Units::default());
+    assert_eq!(f.len(), 1, "{f:?}");
+    assert!(
+        f[0].message.starts_with("the tool may tilt"),
+        "{}",
+        f[0].message
+    );
+    let v = verify(&robot, &t, &held(2.0), 2.0).expect("verify");
+    assert!(v.within_limits(), "{:?}", v.violations(Units::default()));
+    // A free tool has no tilt reading.
+    let free = ArmModel::new(robot.chain(), fields, 0.0, 0.0).expect("model");
+    assert!(
+        verify(&robot, &t, &free, 100.0)
+            .expect("verify")
+            .tool_tilt
+            .is_none()
+    );
+}

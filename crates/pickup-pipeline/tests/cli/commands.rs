@@ -248,10 +248,11 @@ fn out_writes_every_file_whole() {
 }
 
 /// The paper arm written out as modified D-H links (`test_support::CUSTOM_ARM_SCENARIO`),
-/// planar, exact timing: numeric IK must find the analytic path.
+/// planar, exact rest-to-rest timing (as the paper's file pins it: the motion passes the
+/// path points): numeric IK must find the analytic path.
 fn custom_arm() -> String {
     format!(
-        "{}[planner]\nmode = \"planar\"\n[timing]\nmethod = \"exact\"\n",
+        "{}[planner]\nmode = \"planar\"\n[timing]\nmethod = \"exact\"\nmotion = \"rest-to-rest\"\n",
         test_support::CUSTOM_ARM_SCENARIO
     )
 }

@@ -253,6 +253,10 @@ fn smooth_motion_on_experiment_2_is_faster_than_via_and_verified() {
     assert!(total <= 3.45, "smooth total {total} s");
     assert!(total < via["total_time"].as_f64().expect("via total"));
     assert_eq!(smooth["verification"]["verified"], true);
+    // The tool held vertical along the whole motion (every knot keeps the couplings): 0 to
+    // the report's 0.001 deg, against the 2 deg it may tilt.
+    assert_eq!(smooth["verification"]["max_tool_tilt"].as_f64(), Some(0.0));
+    assert_eq!(smooth["verification"]["max_tilt"].as_f64(), Some(2.0));
     let ratio = smooth["verification"]["max_acceleration_ratio"]
         .as_f64()
         .expect("ratio");

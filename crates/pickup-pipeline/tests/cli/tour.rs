@@ -137,11 +137,11 @@ fn a_six_joint_arms_legs_arrive_in_each_places_configuration() {
     assert_verified_picking_all(&report, 5);
 }
 
-/// The same field asking for `optimal`, which cannot hold a custom chain's tool: every leg
-/// runs `smooth` and says why, in `report.json` and once in the text (the tour's own
-/// `motion` is the one asked for; the legs name the one that ran).
+/// The same field asking for `optimal` (the tool free between the balls, as the file has
+/// it): every moving leg runs `optimal` and names it in `report.json` and the text, no leg
+/// falls back, and the tour is faster than the file's own `smooth` legs.
 #[test]
-fn a_tours_legs_name_the_motion_that_ran_and_why() {
+fn a_tours_legs_name_the_motion_that_ran() {
     let text = include_str!("../../../../scenarios/tour/six-joint-field.toml");
     assert!(!text.contains("[timing]"));
     let file = scenario_file(
@@ -154,28 +154,25 @@ fn a_tours_legs_name_the_motion_that_ran_and_why() {
     let report = report_json(&out);
     assert_eq!(report["motion"], "optimal");
     let legs = report["legs"].as_array().expect("legs");
-    let mut moving = Vec::new();
+    let mut moving = 0;
     for (i, leg) in legs.iter().enumerate() {
         if f(&leg["time"]) == 0.0 {
             assert!(leg["motion"].is_null(), "leg {i}: {leg}");
             continue;
         }
-        moving.push(i.to_string());
-        assert_eq!(leg["motion"], "smooth", "leg {i}");
-        let fallback = &leg["motion_fallback"];
-        assert_eq!(fallback["asked"], "optimal", "leg {i}");
-        let reason = fallback["reason"].as_str().expect("reason");
-        assert!(reason.contains("hold = false"), "leg {i}: {reason}");
+        moving += 1;
+        assert_eq!(leg["motion"], "optimal", "leg {i}");
+        assert!(leg["motion_fallback"].is_null(), "leg {i}: {leg}");
     }
-    assert!(moving.len() >= 5, "{moving:?}");
-    let line = format!("leg(s) {}: `optimal` does not apply", moving.join(", "));
-    assert_eq!(
-        r.stdout.matches("does not apply").count(),
-        1,
-        "{}",
-        r.stdout
+    assert!(moving >= 5, "{moving}");
+    assert!(!r.stdout.contains("leg(s)"), "{}", r.stdout);
+    let smooth = tour_json("tour-six-joint", text, &[]);
+    assert!(
+        f(&report["total_time"]) < f(&smooth["total_time"]),
+        "{} against {}",
+        report["total_time"],
+        smooth["total_time"]
     );
-    assert!(r.stdout.contains(&line), "{}", r.stdout);
 }
 
 /// Every order of `n` balls split into trips of at most `capacity`, the least total on

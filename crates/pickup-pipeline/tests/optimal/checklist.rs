@@ -358,7 +358,9 @@ fn via_total(spec: &Scenario, points: &[Vec<f64>], limits: &[Limits]) -> Option<
     let mut timing = spec.timing.clone();
     timing.method = TimingMethod::Exact;
     timing.motion = Motion::Via;
-    time_path(&timing, points, limits).ok().map(|t| t.total())
+    time_path(&timing, points, limits, &[])
+        .ok()
+        .map(|t| t.total())
 }
 
 fn scenario_path(name: &str) -> PathBuf {

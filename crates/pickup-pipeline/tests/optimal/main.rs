@@ -146,35 +146,60 @@ fn experiment_3_optimal_is_verified_and_not_slower_than_smooth() {
 }
 
 /// The paper arm written out as a custom chain: its tool orientation is not a linear
-/// coupling of the joints, so the default motion falls back to `smooth` and says why.
+/// coupling of the joints, so the default motion (`optimal`) holds the tool through the
+/// constraint instead, within `task.tool.max_tilt`: no fallback, verified, the tilt
+/// re-checked here by FK at every sample, the ends pointing straight down, and faster than
+/// `smooth` through the planner's path. A fallback, where one happens, is named in
+/// `report.json`, on the console and in the joint-times table (checked on the same outcome
+/// with the fallback `smooth` gives).
 #[test]
-fn a_custom_chain_with_the_tool_held_falls_back_to_smooth_and_says_why() {
+fn a_custom_chain_with_the_tool_held_runs_optimal_within_its_tilt() {
     let s = pickup_pipeline::scenario::parse(test_support::CUSTOM_ARM_SCENARIO, "<test>", "custom")
         .unwrap();
     assert_eq!(s.timing.motion, Motion::Optimal, "the default motion");
     let o = plan(&s).expect("plans");
-    let fallback = o.timing.fallback.clone().expect("a fallback");
-    assert_eq!(fallback.motion, Motion::Smooth);
-    let reason = fallback.reason;
-    assert!(
-        reason.contains("not a linear function") && reason.contains("smooth"),
-        "{reason}"
-    );
-    assert!(o.verified());
-    // Smooth passes through the planner's path points: as many knots as path points.
-    assert_eq!(o.joints.len(), o.path.len());
-    // report.json names the motion that ran, the one asked for and why; the console too.
-    let json = serde_json::to_value(report::json(&o)).expect("json");
+    assert!(o.timing.fallback.is_none(), "{:?}", o.timing.fallback);
+    assert!(o.verified(), "{:?}", o.verification.violations(s.units));
+    let max_tilt = s.task.tool.max_tilt;
+    let tilt_of = |q: &[f64]| {
+        let z = o.robot.chain().fk(q).unwrap().matrix3.z_axis;
+        z.cross(DVec3::NEG_Z).length().atan2(z.dot(DVec3::NEG_Z))
+    };
+    let mut worst = 0.0f64;
+    for sample in o.trajectory.sample(1000.0).unwrap() {
+        worst = worst.max(tilt_of(&sample.position));
+    }
+    assert!(worst <= max_tilt + 1e-9, "{} deg", worst.to_degrees());
+    for q in [&o.joints[0], &o.joints[o.joints.len() - 1]] {
+        assert!(tilt_of(q) < 1e-6, "{}", tilt_of(q));
+    }
+    let reported = o.verification.tool_tilt.expect("held");
+    assert!(reported.upper_bound >= worst - 1e-12);
+    let mut smooth = s.clone();
+    smooth.timing.motion = Motion::Smooth;
+    let smooth = plan(&smooth).expect("plans");
+    assert!(smooth.verified());
+    let (a, b) = (o.timing.total(), smooth.timing.total());
+    assert!(a < b, "optimal {a} s against smooth {b} s");
+
+    // A fallback's rendering, on this outcome as `smooth` would give it.
+    let mut fell = smooth;
+    let reason = "`optimal` found no certified motion (test); timed as `smooth`".to_string();
+    fell.timing.fallback = Some(pickup_pipeline::timing::MotionFallback {
+        motion: Motion::Smooth,
+        reason: reason.clone(),
+    });
+    fell.scenario.timing.motion = Motion::Optimal;
+    let json = serde_json::to_value(report::json(&fell)).expect("json");
     assert_eq!(json["motion"], "smooth");
     assert_eq!(json["motion_fallback"]["asked"], "optimal");
     assert_eq!(json["motion_fallback"]["reason"], reason.as_str());
-    let line = summary::motion_line(&o);
+    let line = summary::motion_line(&fell);
     assert!(
         line.starts_with("motion smooth (in place of optimal): total"),
         "{line}"
     );
-    // The joint-times table names the motion that ran too.
-    let captions: Vec<String> = summary::paper_tables(&o)
+    let captions: Vec<String> = summary::paper_tables(&fell)
         .into_iter()
         .map(|t| t.caption)
         .collect();
