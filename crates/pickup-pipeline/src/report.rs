@@ -380,7 +380,8 @@ pub struct JsonVerification {
     pub min_link_clearance_bound: Option<f64>,
     /// Tool and links clear (certified bounds).
     pub collision_free: bool,
-    /// Every joint within its velocity, acceleration and position limits.
+    /// Every joint within its velocity, acceleration, jerk and position limits, and a held
+    /// tool within its tilt.
     pub within_limits: bool,
     /// Smallest distance of any joint to its position limits (angle unit, exact).
     pub min_position_margin: Option<f64>,

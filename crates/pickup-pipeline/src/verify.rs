@@ -26,6 +26,13 @@
 //!   onto itself with `link_radius = 0`: a plan of 11.7 s, nine tenths of it here). The obstacle channels
 //!   (tool, arm) and the body channels (ground, self) are certified in two separate passes,
 //!   so that halvings one needs do not change the other's samples.
+//! - A held tool ([`crate::arm::HeldTool`], `task.tool`): its tilt from the asked approach
+//!   at every sample, and between two samples at most `(t_a + t_b + W) / 2`, where `W`
+//!   bounds how far the approach can turn in between: the tool frame turns at most at
+//!   `sum_j vmax_j` (revolute joints), and where the pitch tilts the asked approach away
+//!   from the base axis it turns with the tool point's azimuth, at most `sin|pitch| v / r`
+//!   (`v` the tool point's speed bound, `r` its least distance from the axis). Halved as
+//!   the clearances are, in a third pass; it fails above `task.tool.max_tilt`.
 
 use apf_plan::DistanceField;
 use apf_plan::certify::{Certificate, IntervalSpec, Reading, Sample, certify_interval};
@@ -167,8 +174,8 @@ impl Verification {
         self.jerk.map_or(0.0, |u| u.ratio())
     }
 
-    /// Every joint within its velocity, acceleration, jerk and position limits: no
-    /// limit among [`Self::findings`].
+    /// Every joint within its velocity, acceleration, jerk and position limits, and a held
+    /// tool within its tilt: no limit among [`Self::findings`].
     #[must_use]
     pub fn within_limits(&self) -> bool {
         self.failed_checks().iter().all(|f| !f.check.is_limit())
