@@ -1162,6 +1162,26 @@ mod tests {
         assert_eq!(v.violations(s.units).len(), 1);
     }
 
+    /// A held approach that is undefined (the tool on the base axis with a pitch) is a tilt
+    /// finding that says so, not an infinite angle.
+    #[test]
+    fn an_undefined_approach_is_a_tilt_finding_that_says_why() {
+        let s = scenario();
+        let mut v = failing();
+        v.tool_tilt = v.tool_tilt.map(|t| ToolTilt {
+            tilt: f64::INFINITY,
+            upper_bound: f64::INFINITY,
+            ..t
+        });
+        let json = violation_failures(&s, &v);
+        let tilt = json
+            .iter()
+            .find(|f| f.kind == "tool-tilt")
+            .expect("a tilt finding");
+        assert!(tilt.message.contains("undefined"), "{}", tilt.message);
+        assert!(!tilt.message.contains("inf"), "{}", tilt.message);
+    }
+
     #[test]
     fn a_passing_verification_has_no_findings() {
         let s = scenario();

@@ -468,7 +468,12 @@ pub fn verdict(o: &Outcome) -> Verdict {
         )),
         _ => lines.push("clearance: no obstacle".into()),
     }
-    if let Some(t) = v.tool_tilt {
+    if let Some(t) = v.tool_tilt.filter(|t| !t.tilt.is_finite()) {
+        lines.push(format!(
+            "tool tilt undefined at t = {} (the tool point on the base axis with a pitch)",
+            display::time(t.time)
+        ));
+    } else if let Some(t) = v.tool_tilt {
         lines.push(format!(
             "tool tilt max {} (certified <= {}; held within {}, `task.tool.max_tilt`)",
             f.angle(t.tilt),

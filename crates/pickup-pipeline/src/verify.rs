@@ -606,7 +606,13 @@ impl Finding {
             }
             Site::Tool { time, sampled } => {
                 let t = display::time(time);
-                if self.evidence == Evidence::Violated {
+                if !sampled.is_finite() {
+                    format!(
+                        "the tool's held approach is undefined at t = {t}: the tool point is on \
+                         the base axis, where a tool pitch (`task.tool.pitch`) has no azimuth to \
+                         tilt away from"
+                    )
+                } else if self.evidence == Evidence::Violated {
                     format!(
                         "the tool tilts {} from its held approach at t = {t} (at most {} \
                          allowed, `task.tool.max_tilt`)",
