@@ -193,7 +193,8 @@ pub enum QuinticError {
         waypoints: usize,
     },
     /// A waypoint breaks a linear coupling between joints (in [`crate::optimal`], the first
-    /// or the last: interior ones are moved onto the couplings).
+    /// or the last: interior ones are moved onto the couplings; in
+    /// [`crate::smooth_coupled`], any: its knots are the waypoints).
     #[error(
         "waypoint {waypoint} breaks coupling {coupling}: residual {residual} rad, tolerance {tolerance} rad"
     )]
