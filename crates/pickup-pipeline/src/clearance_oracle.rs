@@ -41,6 +41,9 @@ pub struct ArmClearance<'a> {
     band: Option<(Vec<DVec3>, f64)>,
     /// The held tool whose tilt is a reading ([`ArmClearance::with_tilt_reading`]), if any.
     tilt: Option<HeldTool>,
+    /// With the tilt reading: the same constraint without it, the first of the two channels
+    /// ([`ConfigConstraint::channels`]), with caches of its own.
+    arm_only: Option<Box<ArmClearance<'a>>>,
     /// Readings already computed, by configuration (the optimiser asks again for the
     /// same ones: a rejected step's next subproblem linearises at the same iterate).
     clearances: RefCell<HashMap<Vec<u64>, f64>>,
@@ -65,6 +68,7 @@ impl<'a> ArmClearance<'a> {
             points: RefCell::new(Vec::new()),
             band: None,
             tilt: None,
+            arm_only: None,
             clearances: RefCell::new(HashMap::new()),
             gradients: RefCell::new(HashMap::new()),
         }
@@ -77,7 +81,15 @@ impl<'a> ArmClearance<'a> {
     pub fn with_path_band(self, band: Option<(Vec<DVec3>, f64)>) -> Self {
         self.clearances.borrow_mut().clear();
         self.gradients.borrow_mut().clear();
-        Self { band, ..self }
+        let arm_only = self
+            .arm_only
+            .as_ref()
+            .map(|_| Box::new(ArmClearance::new(self.model).with_path_band(band.clone())));
+        Self {
+            band,
+            arm_only,
+            ..self
+        }
     }
 
     /// The same constraint that also holds the model's tool ([`ArmModel::held_tool`]) within
@@ -89,7 +101,13 @@ impl<'a> ArmClearance<'a> {
         self.clearances.borrow_mut().clear();
         self.gradients.borrow_mut().clear();
         let tilt = if on { self.model.held_tool() } else { None };
-        Self { tilt, ..self }
+        let arm_only =
+            tilt.map(|_| Box::new(ArmClearance::new(self.model).with_path_band(self.band.clone())));
+        Self {
+            tilt,
+            arm_only,
+            ..self
+        }
     }
 }
 
@@ -98,6 +116,24 @@ impl<'a> ArmClearance<'a> {
 /// reading is the smallest of the arm's, the band's and the tilt's, so the optimiser sees
 /// the tilt where its margin is below the arm's clearance.
 pub const TILT_LENGTH: f64 = 1.0;
+
+impl ArmClearance<'_> {
+    /// Central differences of the tilt reading alone into `out` (forward kinematics only);
+    /// `false` where one is not finite.
+    fn tilt_gradient(&self, q: &[f64], out: &mut [f64]) -> bool {
+        let mut x = q.to_vec();
+        for (j, o) in out.iter_mut().enumerate() {
+            let step = GRADIENT_STEP * q[j].abs().max(1.0);
+            x[j] = q[j] + step;
+            let up = self.tilt_reading(&x);
+            x[j] = q[j] - step;
+            let down = self.tilt_reading(&x);
+            x[j] = q[j];
+            *o = (up - down) / (2.0 * step);
+        }
+        out.iter().all(|g| g.is_finite())
+    }
+}
 
 /// Distance (m) from `p` to the polyline `path` (`+inf` for an empty one).
 fn polyline_distance(p: DVec3, path: &[DVec3]) -> f64 {
@@ -149,6 +185,33 @@ impl ConfigConstraint for ArmClearance<'_> {
             cache.clear();
         }
         cache.insert(key(q), out.to_vec());
+    }
+
+    /// Two with the tilt reading (the arm's and band's smaller one, then the tilt's), so
+    /// that the optimiser linearises each: one scalar would hide the obstacle wherever the
+    /// tilt's margin is the smaller. One otherwise.
+    fn channels(&self) -> usize {
+        if self.arm_only.is_some() { 2 } else { 1 }
+    }
+
+    fn channel_clearance(&self, channel: usize, q: &[f64]) -> f64 {
+        match (&self.arm_only, channel) {
+            (Some(arm), 0) => arm.clearance(q),
+            (Some(_), _) => self.tilt_reading(q),
+            (None, _) => self.clearance(q),
+        }
+    }
+
+    fn channel_gradient(&self, channel: usize, q: &[f64], out: &mut [f64]) {
+        match (&self.arm_only, channel) {
+            (Some(arm), 0) => arm.gradient(q, out),
+            (Some(_), _) => {
+                if !self.tilt_gradient(q, out) {
+                    out.iter_mut().for_each(|o| *o = f64::NAN);
+                }
+            }
+            (None, _) => self.gradient(q, out),
+        }
     }
 }
 
@@ -213,19 +276,8 @@ impl ArmClearance<'_> {
             _ => return false,
         };
         if let Active::Tilt = active {
-            // Forward kinematics only: central differences of the tilt reading alone.
             drop(points);
-            let mut x = q.to_vec();
-            for (j, o) in out.iter_mut().enumerate() {
-                let step = GRADIENT_STEP * q[j].abs().max(1.0);
-                x[j] = q[j] + step;
-                let up = self.tilt_reading(&x);
-                x[j] = q[j] - step;
-                let down = self.tilt_reading(&x);
-                x[j] = q[j];
-                *o = (up - down) / (2.0 * step);
-            }
-            return out.iter().all(|g| g.is_finite());
+            return self.tilt_gradient(q, out);
         }
         let count = points.len();
         let mut x = q.to_vec();
@@ -572,6 +624,21 @@ mod tests {
         assert!(g[0].abs() < 1e-6, "{g:?}");
         let arm_alone = ArmClearance::new(&model).clearance(&q);
         assert!(arm_alone > want + 0.01, "{arm_alone}");
+        // Two channels, each linearised on its own: the arm's (bit for bit the constraint
+        // without the tilt) and the tilt's; the clearance is the smaller.
+        assert_eq!(c.channels(), 2);
+        assert_eq!(c.channel_clearance(0, &q).to_bits(), arm_alone.to_bits());
+        assert_eq!(
+            c.channel_clearance(1, &q).to_bits(),
+            c.clearance(&q).to_bits()
+        );
+        let (mut g0, mut g1, mut arm_g) = ([0.0; 5], [0.0; 5], [0.0; 5]);
+        c.channel_gradient(0, &q, &mut g0);
+        c.channel_gradient(1, &q, &mut g1);
+        ArmClearance::new(&model).gradient(&q, &mut arm_g);
+        assert_eq!(g0.map(f64::to_bits), arm_g.map(f64::to_bits));
+        assert_eq!(g1.map(f64::to_bits), g.map(f64::to_bits));
+        assert_eq!(ArmClearance::new(&model).channels(), 1);
         let free = ArmModel::new(robot.chain(), &fields, 0.0, 0.0).unwrap();
         assert_eq!(
             ArmClearance::new(&free)

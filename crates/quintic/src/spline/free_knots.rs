@@ -8,7 +8,9 @@
 //! the interior knot positions as further variables and two more kinds of rows:
 //! - the constraint's clearance, linearised (value and gradient from the
 //!   [`ConfigConstraint`]) at [`OptimalOptions::clearance_phases`] phases of every piece:
-//!   `c(q(s)) + ∇c · Δq(s) >= margin`;
+//!   `c(q(s)) + ∇c · Δq(s) >= margin`, one row per channel where the constraint is the
+//!   smallest of several readings ([`ConfigConstraint::channels`]: a minimum linearised as
+//!   one row sees only its smallest reading);
 //! - the [`LinearCoupling`]s, kept exactly: they hold along the whole motion iff they hold
 //!   for the knot positions, velocities and accelerations (every piece is linear in them and
 //!   all joints share the duration), so `Σ c_j Δx_kj = 0` for each. They are solved for one
@@ -120,6 +122,26 @@ pub trait ConfigConstraint {
             x[j] = q[j];
             *o = (up - down) / (2.0 * step);
         }
+    }
+
+    /// How many readings the clearance is the smallest of, each linearised on its own in
+    /// the subproblems (so that one does not hide another where it is the smaller); default
+    /// 1, the clearance itself.
+    fn channels(&self) -> usize {
+        1
+    }
+
+    /// Reading `channel` (`< channels()`) at `q`, in the clearance's unit; the clearance is
+    /// the smallest of them. Default: the clearance.
+    fn channel_clearance(&self, channel: usize, q: &[f64]) -> f64 {
+        let _ = channel;
+        self.clearance(q)
+    }
+
+    /// The gradient of reading `channel` at `q` into `out`. Default: the clearance's.
+    fn channel_gradient(&self, channel: usize, q: &[f64], out: &mut [f64]) {
+        let _ = channel;
+        self.gradient(q, out);
     }
 }
 

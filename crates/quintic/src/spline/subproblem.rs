@@ -474,7 +474,7 @@ pub(crate) fn solve_counted(
                     *qj = trial.p[r.piece * layout.dof + j]
                         + trial.piece(r.piece, j).position_sensitivity(r.phase).value;
                 }
-                let truth = f.constraint.clearance(&q) - f.margin;
+                let truth = f.constraint.channel_clearance(r.channel, &q) - f.margin;
                 violated |= truth.is_nan() || truth < 0.0;
                 clearances.push(truth);
             }
@@ -611,40 +611,43 @@ fn add_clearance_rows(
                 *qj = it.p[i * dof + j] + ps.value;
                 sens.push(ps);
             }
-            let c0 = f.constraint.clearance(&q) - f.margin;
-            f.constraint.gradient(&q, &mut grad);
-            if !c0.is_finite() || grad.iter().any(|g| !g.is_finite()) {
-                continue;
-            }
-            let mut entries: Vec<(usize, f64)> = Vec::with_capacity(1 + 6 * dof);
-            for (j, ps) in sens.iter().enumerate() {
-                for (col, &g) in layout.piece_columns(i, j).iter().zip(&ps.grad) {
-                    if let Some(c) = *col {
-                        let coef = -grad[j] * g * scale[c];
-                        match entries.iter_mut().find(|e| e.0 == c) {
-                            Some(e) => e.1 += coef,
-                            None => entries.push((c, coef)),
+            for channel in 0..f.constraint.channels() {
+                let c0 = f.constraint.channel_clearance(channel, &q) - f.margin;
+                f.constraint.channel_gradient(channel, &q, &mut grad);
+                if !c0.is_finite() || grad.iter().any(|g| !g.is_finite()) {
+                    continue;
+                }
+                let mut entries: Vec<(usize, f64)> = Vec::with_capacity(1 + 6 * dof);
+                for (j, ps) in sens.iter().enumerate() {
+                    for (col, &g) in layout.piece_columns(i, j).iter().zip(&ps.grad) {
+                        if let Some(c) = *col {
+                            let coef = -grad[j] * g * scale[c];
+                            match entries.iter_mut().find(|e| e.0 == c) {
+                                Some(e) => e.1 += coef,
+                                None => entries.push((c, coef)),
+                            }
                         }
                     }
                 }
+                let entries = rows.reduced(&entries);
+                let reach: f64 = entries.iter().map(|e| rho * e.1.abs()).sum();
+                if c0 - reach > 0.0 {
+                    continue;
+                }
+                // Below the margin the row asks for a recovery, at most CLEARANCE_PUSH of what
+                // the box can reach (so that the row stays feasible inside it).
+                let base = c0.max(-CLEARANCE_PUSH * reach);
+                rows.clearance.push(ClearanceRow {
+                    row: rows.b.len(),
+                    piece: i,
+                    phase: s,
+                    channel,
+                    clearance: c0,
+                    base,
+                    entries: entries.clone(),
+                });
+                rows.push(&entries, base);
             }
-            let entries = rows.reduced(&entries);
-            let reach: f64 = entries.iter().map(|e| rho * e.1.abs()).sum();
-            if c0 - reach > 0.0 {
-                continue;
-            }
-            // Below the margin the row asks for a recovery, at most CLEARANCE_PUSH of what
-            // the box can reach (so that the row stays feasible inside it).
-            let base = c0.max(-CLEARANCE_PUSH * reach);
-            rows.clearance.push(ClearanceRow {
-                row: rows.b.len(),
-                piece: i,
-                phase: s,
-                clearance: c0,
-                base,
-                entries: entries.clone(),
-            });
-            rows.push(&entries, base);
         }
     }
 }
@@ -816,6 +819,8 @@ struct ClearanceRow {
     row: usize,
     piece: usize,
     phase: f64,
+    /// The constraint's channel ([`super::ConfigConstraint::channels`]).
+    channel: usize,
     /// The clearance at the current spline.
     clearance: f64,
     /// The uncorrected bound (the clearance minus the margin, at least `-CLEARANCE_PUSH`
