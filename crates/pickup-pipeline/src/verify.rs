@@ -32,7 +32,8 @@
 //!   `sum_j vmax_j` (revolute joints), and where the pitch tilts the asked approach away
 //!   from the base axis it turns with the tool point's azimuth, at most `sin|pitch| v / r`
 //!   (`v` the tool point's speed bound, `r` its least distance from the axis). Halved as
-//!   the clearances are, in a third pass; it fails above `task.tool.max_tilt`.
+//!   the clearances are, certified on its own as the body channels are (from the same FK
+//!   of every sample); it fails above `task.tool.max_tilt`.
 
 use apf_plan::DistanceField;
 use apf_plan::certify::{Certificate, IntervalSpec, Reading, Sample, certify_interval};
@@ -761,6 +762,9 @@ pub const TILT_SLACK: f64 = 1e-9;
 /// "clearance", so that [`certify_interval`] bounds it from above.
 type TiltPose = Sample<(), 1>;
 
+/// The readings of one configuration: obstacles, body slacks, the held tool's tilt.
+type Poses = (Option<Pose>, Option<BodyPose>, Option<TiltPose>);
+
 /// Most samples verification takes (and `trajectory.csv` holds).
 pub const MAX_SAMPLES: usize = 500_000;
 
@@ -788,6 +792,7 @@ struct ClearanceCheck<'a> {
     links: Option<Approach>,
     ground: Option<BodyApproach>,
     self_collision: Option<BodyApproach>,
+    tool_tilt: Option<ToolTilt>,
     /// Midpoint poses left to the halvings ([`MAX_REFINE_PROBES`]).
     probes_left: std::cell::Cell<u64>,
 }
@@ -853,12 +858,19 @@ impl ClearanceCheck<'_> {
         })
     }
 
-    /// Both kinds of reading of configuration `q` at time `t`, from one FK.
-    fn poses(&self, t: f64, q: &[f64]) -> Result<(Option<Pose>, Option<BodyPose>), VerifyError> {
-        let tip = self.robot.tool_position(q)?;
+    /// Every kind of reading of configuration `q` at time `t` (the held tool's tilt where it
+    /// is held), from one FK of the tool.
+    fn poses(&self, t: f64, q: &[f64]) -> Result<Poses, VerifyError> {
+        let tool = self.robot.chain().fk(q)?;
         let mut arm = self.arm.borrow_mut();
         self.model.points_into(q, &mut arm)?;
-        Ok((self.pose_of(t, tip, &arm), self.body_pose_of(t, &arm)))
+        Ok((
+            self.pose_of(t, tool.translation, &arm),
+            self.body_pose_of(t, &arm),
+            self.model
+                .held_tool()
+                .map(|held| Self::tilt_pose_of(held, t, &tool)),
+        ))
     }
 
     /// The first and last segment (0-based) that `ta..tb` touches.
@@ -926,14 +938,18 @@ impl ClearanceCheck<'_> {
 
     /// The tilt pose of configuration `q` at time `t`.
     fn tilt_pose(&self, held: HeldTool, t: f64, q: &[f64]) -> Result<TiltPose, VerifyError> {
-        let tilt = held.tilt(&self.robot.chain().fk(q)?);
-        Ok(TiltPose {
+        Ok(Self::tilt_pose_of(held, t, &self.robot.chain().fk(q)?))
+    }
+
+    /// The tilt pose of the tool frame `tool` at time `t`.
+    fn tilt_pose_of(held: HeldTool, t: f64, tool: &glam::DAffine3) -> TiltPose {
+        TiltPose {
             t,
             readings: [Reading {
-                clearance: -tilt,
+                clearance: -held.tilt(tool),
                 tag: (),
             }],
-        })
+        }
     }
 
     /// How far (rad) the tool's approach can turn from the asked one between `ta` and `tb`:
@@ -969,50 +985,47 @@ impl ClearanceCheck<'_> {
         turn + held.pitch.sin().abs() * travel / r
     }
 
-    /// The tilt of every sample, certified between them (halvings as for the clearances).
-    fn tilt_pass(
+    /// As [`ClearanceCheck::interval`] for the held tool's tilt (bounded from above by its
+    /// turn, [`ClearanceCheck::tilt_travel`]), certified on its own as the body slacks are.
+    fn tilt_interval(
         &mut self,
         held: HeldTool,
-        samples: &[quintic::Sample],
-    ) -> Result<ToolTilt, VerifyError> {
-        let mut worst = ToolTilt {
+        a: &TiltPose,
+        b: &TiltPose,
+        max_depth: u32,
+    ) -> Result<(), VerifyError> {
+        let spec = IntervalSpec {
+            margins: [-held.max_tilt],
+            lipschitz: 1.0,
+            max_depth,
+            stop_at_failure: false,
+        };
+        let [c] = certify_interval(
+            a,
+            b,
+            &spec,
+            &mut |ta, tb| self.tilt_travel(held, ta, tb),
+            &mut |t| {
+                if !self.spend_probe() {
+                    return Ok(None);
+                }
+                self.tilt_pose(held, t, &self.trajectory.sample_at(t).position)
+                    .map(Some)
+            },
+        )?;
+        let worst = self.tool_tilt.get_or_insert(ToolTilt {
             tilt: 0.0,
             upper_bound: 0.0,
             time: 0.0,
             max_tilt: held.max_tilt,
-        };
-        let spec = IntervalSpec {
-            margins: [-held.max_tilt],
-            lipschitz: 1.0,
-            max_depth: MAX_REFINE_DEPTH,
-            stop_at_failure: false,
-        };
-        let mut previous: Option<TiltPose> = None;
-        for sample in samples {
-            let pose = self.tilt_pose(held, sample.t, &sample.position)?;
-            let prev = previous.unwrap_or(pose);
-            let [c] = certify_interval(
-                &prev,
-                &pose,
-                &spec,
-                &mut |ta, tb| self.tilt_travel(held, ta, tb),
-                &mut |t| {
-                    if !self.spend_probe() {
-                        return Ok(None);
-                    }
-                    self.tilt_pose(held, t, &self.trajectory.sample_at(t).position)
-                        .map(Some)
-                },
-            )?;
-            // `-minimum` is the interval's largest sampled tilt (NaN as `+inf`).
-            if -c.minimum > worst.tilt || c.minimum.is_nan() {
-                worst.tilt = -c.minimum;
-                worst.time = c.at;
-            }
-            worst.upper_bound = worst.upper_bound.max(-c.lower_bound);
-            previous = Some(pose);
+        });
+        // `-minimum` is the interval's largest sampled tilt (NaN as `+inf`).
+        if -c.minimum > worst.tilt || c.minimum.is_nan() {
+            worst.tilt = -c.minimum;
+            worst.time = c.at;
         }
-        Ok(worst)
+        worst.upper_bound = worst.upper_bound.max(-c.lower_bound);
+        Ok(())
     }
 
     /// Certifies the interval between two poses (the tool and the arm against the required
@@ -1178,17 +1191,26 @@ pub fn verify_with_probes(
         links: None,
         ground: None,
         self_collision: None,
+        tool_tilt: None,
         probes_left: std::cell::Cell::new(probes),
     };
     let mut previous: Option<Pose> = None;
     let mut previous_body: Option<BodyPose> = None;
+    let mut previous_tilt: Option<TiltPose> = None;
     for sample in &samples {
         for (j, (&v, &a)) in sample.velocity.iter().zip(&sample.acceleration).enumerate() {
             sampled_velocity_ratio = sampled_velocity_ratio.max(v.abs() / robot.max_velocity[j]);
             sampled_acceleration_ratio =
                 sampled_acceleration_ratio.max(a.abs() / robot.max_acceleration[j]);
         }
-        let (pose, body) = check.poses(sample.t, &sample.position)?;
+        let (pose, body, tilt) = check.poses(sample.t, &sample.position)?;
+        if let (Some(tilt), Some(held)) = (tilt, model.held_tool()) {
+            match &previous_tilt {
+                Some(prev) => check.tilt_interval(held, prev, &tilt, MAX_REFINE_DEPTH)?,
+                None => check.tilt_interval(held, &tilt, &tilt, 0)?,
+            }
+            previous_tilt = Some(tilt);
+        }
         if let Some(body) = body {
             match &previous_body {
                 Some(prev) => check.body_interval(prev, &body, MAX_REFINE_DEPTH)?,
@@ -1205,11 +1227,7 @@ pub fn verify_with_probes(
         }
         previous = Some(pose);
     }
-    let tool_tilt = match model.held_tool() {
-        Some(held) => Some(check.tilt_pass(held, &samples)?),
-        None => None,
-    };
-    let (tool, links) = (check.tool, check.links);
+    let (tool, links, tool_tilt) = (check.tool, check.links, check.tool_tilt);
     let (ground, self_collision) = (check.ground, check.self_collision);
     Ok(Verification {
         samples: samples.len(),
