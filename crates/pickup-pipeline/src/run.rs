@@ -432,21 +432,26 @@ pub fn path_deviation(
     path: &[DVec3],
     rate_hz: f64,
 ) -> Result<f64, PipelineError> {
-    Ok(segment_deviations(robot, trajectory, path, rate_hz)?
+    Ok(segment_strays(robot, trajectory, path, None, rate_hz)?
         .into_iter()
-        .fold(0.0, f64::max))
+        .fold(0.0, |m, [d, _]| m.max(d)))
 }
 
 /// Per trajectory segment, the largest distance (m) of the sampled tool point from its
-/// planned segment (see [`path_deviation`]).
-fn segment_deviations(
+/// planned segment (see [`path_deviation`]) and, with `held` (the held tool and, per
+/// segment, whether both its ends keep it), the largest sampled tilt (rad) of the tool:
+/// one FK per sample for both. The tilt is 0 without `held` and in a segment whose ends
+/// already tilt beyond `max_tilt` (splitting it cannot help: its points do not hold the
+/// tool), and NaN counts as a tilt past any limit (no asked approach on the base axis).
+fn segment_strays(
     robot: &Robot,
     trajectory: &Trajectory,
     path: &[DVec3],
+    held: Option<(HeldTool, &[bool])>,
     rate_hz: f64,
-) -> Result<Vec<f64>, PipelineError> {
+) -> Result<Vec<[f64; 2]>, PipelineError> {
     let starts = trajectory.segment_starts();
-    let mut worst = vec![0.0f64; path.len().saturating_sub(1)];
+    let mut worst = vec![[0.0f64; 2]; path.len().saturating_sub(1)];
     for sample in trajectory.sample(rate_hz)? {
         let seg = starts
             .partition_point(|&s| s <= sample.t)
@@ -455,63 +460,39 @@ fn segment_deviations(
         let (Some(&a), Some(&b)) = (path.get(seg), path.get(seg + 1)) else {
             continue;
         };
-        let tip = robot
-            .tool_position(&sample.position)
+        let tool = robot
+            .chain()
+            .fk(&sample.position)
             .map_err(|e| PipelineError::Verify(e.into()))?;
-        worst[seg] = worst[seg].max(point_segment_distance(tip, a, b));
+        let w = &mut worst[seg];
+        w[0] = w[0].max(point_segment_distance(tool.translation, a, b));
+        if let Some((tool_held, ends)) = held
+            && ends.get(seg).copied().unwrap_or(false)
+        {
+            let tilt = tool_held.tilt(&tool);
+            w[1] = if tilt.is_nan() {
+                f64::INFINITY
+            } else {
+                w[1].max(tilt)
+            };
+        }
     }
     Ok(worst)
 }
 
-/// Largest sampled tilt (rad) of the held tool ([`ArmModel::held_tool`]) in each segment
-/// of `trajectory` through `joints`; zeros where the tool is free, and in a segment whose
-/// ends already tilt beyond `max_tilt` (splitting it cannot help: its points do not hold
-/// the tool).
-fn segment_tilts(
-    model: &ArmModel<'_>,
-    trajectory: &Trajectory,
-    joints: &[Vec<f64>],
-    rate_hz: f64,
-) -> Result<Vec<f64>, PipelineError> {
-    let mut worst = vec![0.0f64; joints.len().saturating_sub(1)];
-    let Some(held) = model.held_tool() else {
-        return Ok(worst);
-    };
-    if worst.is_empty() {
-        return Ok(worst);
-    }
+/// Per segment of the path through `joints`, whether both its ends keep the held tool
+/// within its `max_tilt` (see [`segment_strays`]).
+fn held_ends(model: &ArmModel<'_>, held: HeldTool, joints: &[Vec<f64>]) -> Vec<bool> {
     let holds = |q: &[f64]| {
         model
             .chain()
             .fk(q)
             .is_ok_and(|frame| held.tilt(&frame) <= held.max_tilt)
     };
-    let held_ends: Vec<bool> = joints
+    joints
         .windows(2)
         .map(|w| holds(&w[0]) && holds(&w[1]))
-        .collect();
-    let starts = trajectory.segment_starts();
-    for sample in trajectory.sample(rate_hz)? {
-        let seg = starts
-            .partition_point(|&s| s <= sample.t)
-            .saturating_sub(1)
-            .min(worst.len() - 1);
-        if !held_ends[seg] {
-            continue;
-        }
-        let frame = model
-            .chain()
-            .fk(&sample.position)
-            .map_err(|e| PipelineError::Verify(e.into()))?;
-        let tilt = held.tilt(&frame);
-        // NaN (no asked approach on the base axis) splits as a tilt past any limit.
-        worst[seg] = if tilt.is_nan() {
-            f64::INFINITY
-        } else {
-            worst[seg].max(tilt)
-        };
-    }
-    Ok(worst)
+        .collect()
 }
 
 /// Largest sampled distance (m) of the tool, moving along the joint-space line from
@@ -918,15 +899,14 @@ fn time_path_refined(
             return Ok((path, joints, timing, trajectory));
         }
         rounds += 1;
-        let deviations = segment_deviations(robot, &trajectory, &path, rate)?;
-        let tilts = segment_tilts(model, &trajectory, &joints, rate)?;
-        let split: Vec<bool> = deviations
-            .iter()
-            .zip(&tilts)
-            .map(|(&d, &t)| {
-                d > tolerance || t > model.held_tool().map_or(f64::INFINITY, |h| h.max_tilt)
-            })
-            .collect();
+        let held = model.held_tool();
+        let ends = held.map(|h| held_ends(model, h, &joints));
+        let max_tilt = held.map_or(f64::INFINITY, |h| h.max_tilt);
+        let split: Vec<bool> =
+            segment_strays(robot, &trajectory, &path, held.zip(ends.as_deref()), rate)?
+                .iter()
+                .map(|&[d, t]| d > tolerance || t > max_tilt)
+                .collect();
         if split.iter().all(|&s| !s) || path.len() >= MAX_PATH_POINTS {
             return Ok((path, joints, timing, trajectory));
         }
