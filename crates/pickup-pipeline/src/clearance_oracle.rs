@@ -121,16 +121,7 @@ impl ArmClearance<'_> {
     /// Central differences of the tilt reading alone into `out` (forward kinematics only);
     /// `false` where one is not finite.
     fn tilt_gradient(&self, q: &[f64], out: &mut [f64]) -> bool {
-        let mut x = q.to_vec();
-        for (j, o) in out.iter_mut().enumerate() {
-            let step = GRADIENT_STEP * q[j].abs().max(1.0);
-            x[j] = q[j] + step;
-            let up = self.tilt_reading(&x);
-            x[j] = q[j] - step;
-            let down = self.tilt_reading(&x);
-            x[j] = q[j];
-            *o = (up - down) / (2.0 * step);
-        }
+        central_differences(q, out, |x| self.tilt_reading(x));
         out.iter().all(|g| g.is_finite())
     }
 }
@@ -345,16 +336,22 @@ impl ArmClearance<'_> {
 
     /// Central differences of the whole clearance into `out`.
     fn whole_gradient(&self, q: &[f64], out: &mut [f64]) {
-        let mut x = q.to_vec();
-        for (j, o) in out.iter_mut().enumerate() {
-            let step = GRADIENT_STEP * q[j].abs().max(1.0);
-            x[j] = q[j] + step;
-            let up = self.evaluate(&x);
-            x[j] = q[j] - step;
-            let down = self.evaluate(&x);
-            x[j] = q[j];
-            *o = (up - down) / (2.0 * step);
-        }
+        central_differences(q, out, |x| self.evaluate(x));
+    }
+}
+
+/// Central differences of `reading` at `q` into `out`, each joint's step
+/// `GRADIENT_STEP * max(1, |q_j|)` (as [`ConfigConstraint::gradient`]'s default).
+fn central_differences(q: &[f64], out: &mut [f64], reading: impl Fn(&[f64]) -> f64) {
+    let mut x = q.to_vec();
+    for (j, o) in out.iter_mut().enumerate() {
+        let step = GRADIENT_STEP * q[j].abs().max(1.0);
+        x[j] = q[j] + step;
+        let up = reading(&x);
+        x[j] = q[j] - step;
+        let down = reading(&x);
+        x[j] = q[j];
+        *o = (up - down) / (2.0 * step);
     }
 }
 
