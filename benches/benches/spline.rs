@@ -20,6 +20,8 @@ use test_support::paper::{
 use test_support::unit_f64;
 
 use criterion::{BenchmarkId, Criterion, criterion_group};
+use pickup_pipeline::robot::Robot;
+use pickup_pipeline::scenario::{RobotSpec, load};
 use quintic::{Limits, LinearCoupling, SplineOptions, smooth, smooth_coupled};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
@@ -28,6 +30,12 @@ use rand_core::{RngCore, SeedableRng};
 /// quintic tests.
 const EXPERIMENT2: &str =
     include_str!("../../crates/quintic/tests/data/experiment2_joints_deg.csv");
+
+/// Experiment 2's scenario file (its tool orientation).
+const PAPER_FILE: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../scenarios/paper/general-obstacle.toml"
+);
 
 /// Jerk limits (deg/s^3) of the jerk-limited variant.
 const JMAX_DEG: [f64; 5] = [250.0, 250.0, 250.0, 375.0, 375.0];
@@ -83,16 +91,15 @@ fn table1() -> Vec<Limits> {
         .collect()
 }
 
-/// The tool held vertical, as the pipeline's `tool_couplings`: `q2 + q3 + q4` and `q5 - q1`
-/// as at `start`.
+/// The tool held vertical, as the pipeline holds it on experiment 2 (its own
+/// `tool_couplings` of the paper's arm and tool at `start`).
 fn tool_couplings(start: &[f64]) -> Vec<LinearCoupling> {
-    [[0.0, 1.0, 1.0, 1.0, 0.0], [-1.0, 0.0, 0.0, 0.0, 1.0]]
-        .iter()
-        .map(|c| {
-            let offset = c.iter().zip(start).map(|(a, q)| a * q).sum();
-            LinearCoupling::new(c.to_vec(), offset).expect("finite")
-        })
-        .collect()
+    let robot = Robot::from_spec(&RobotSpec::paper()).expect("the paper's arm");
+    let tool = load(std::path::Path::new(PAPER_FILE))
+        .expect("the paper's scenario")
+        .task
+        .tool;
+    pickup_pipeline::clearance_oracle::tool_couplings(&robot, tool, start).expect("couplings")
 }
 
 fn spline(c: &mut Criterion) {
