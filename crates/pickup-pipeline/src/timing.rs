@@ -512,7 +512,9 @@ fn time_segment(
 /// velocities are iterated to a fixed point (bounded rounds); then the configured method
 /// times every segment for the last velocities, judging all joints together. With position
 /// ranges in `limits`, a via piece that leaves one has its joint's velocities held at rest
-/// and the path is timed again (bounded rounds, `hold_past_ranges`). The trajectory is
+/// and the path is timed again (bounded rounds, `hold_past_ranges`). `smooth` motion keeps
+/// `couplings` between the joints along the whole motion (`quintic::smooth_coupled`; every
+/// waypoint must keep them); the other motions do not read them. The trajectory is
 /// verified independently afterwards in any case.
 ///
 /// # Errors
