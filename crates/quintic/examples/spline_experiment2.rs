@@ -7,7 +7,7 @@
 //! `SPLINE_RHO`, `SPLINE_MAX_ITER`, `SPLINE_TOL`, `SPLINE_STALL`, `SPLINE_WALL_S`
 //! (wall-clock budget, s). `SPLINE_COUPLED=1` holds the tool vertical as the pipeline does
 //! on experiment 2 ([`quintic::smooth_coupled`] with `theta2 + theta3 + theta4` and
-//! `theta5 - theta1` constant).
+//! `theta5 - theta1` constant). `SPLINE_ONLY=jerk` (or any other value: the variant without it) times one variant.
 
 use std::time::Instant;
 
@@ -68,7 +68,14 @@ fn main() -> Result<(), quintic::QuinticError> {
         .zip(JMAX_DEG)
         .map(|(l, j)| l.with_jerk(j.to_radians()))
         .collect::<Result<_, _>>()?;
+    let only = std::env::var("SPLINE_ONLY").ok();
     for (name, lim) in [("no jerk limit", &limits), ("jerk limit", &jerk)] {
+        if only
+            .as_deref()
+            .is_some_and(|o| (o == "jerk") != (name == "jerk limit"))
+        {
+            continue;
+        }
         let t0 = Instant::now();
         let mut opts = SplineOptions::default();
         if let Some(c) = std::env::var("SPLINE_COLLOCATION")

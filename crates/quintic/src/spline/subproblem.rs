@@ -324,6 +324,7 @@ pub(crate) fn solve_counted(
             rows.elimination = Some(e);
         }
     }
+    let implied = implied_limits(couplings, limits);
     let grid: Vec<f64> = (1..=options.collocation_points)
         .map(|g| g as f64 / (options.collocation_points + 1) as f64)
         .collect();
@@ -341,6 +342,7 @@ pub(crate) fn solve_counted(
             if let Some(jerk) = l.jerk {
                 orders.push((Order::Jerk, jerk, 0.0));
             }
+            orders.retain(|&(order, ..)| !implied[j][order as usize - 1]);
             // A position range as `|q(s) - centre| <= half-width` (fixed knots: the free
             // knots' own positions are certified by the acceptance test alone).
             if let Some((lo, hi)) = l.position
@@ -849,6 +851,54 @@ struct Accuracy {
     equilibration_rounds: u32,
 }
 
+/// Which velocity, acceleration and jerk limits (`[joint][order - 1]`) of which joint a
+/// two-joint coupling implies, so the QP needs no rows for them. With
+/// `c_i q_i + c_j q_j = offset` held at every iterate (the elimination keeps the couplings
+/// exactly), every derivative of joint `j` is `-c_i / c_j` times joint `i`'s, so joint `j`'s
+/// limit `L_j` on it follows from joint `i`'s `L_i` wherever `L_i |c_i / c_j| <= L_j`: the
+/// paper arm's `theta5 = theta1 + c` under Table 1's 150 against 120 deg/s (75 against
+/// 50 deg/s²) leaves joint 5's rows to joint 1's. Of two joints that imply each other, the
+/// later one is left out. Position ranges are never implied (the offset moves them), and the
+/// certificate still checks every limit of every joint.
+fn implied_limits(couplings: &[LinearCoupling], limits: &[Limits]) -> Vec<[bool; 3]> {
+    let dof = limits.len();
+    let order_limit = |l: &Limits, o: usize| match o {
+        0 => Some(l.velocity),
+        1 => Some(l.acceleration),
+        _ => l.jerk,
+    };
+    // `implies[o][i][j]`: joint i's limit of order o implies joint j's.
+    let mut implies = vec![vec![vec![false; dof]; dof]; 3];
+    for coupling in couplings {
+        let c = &coupling.coefficients;
+        let size = c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let terms: Vec<usize> = (0..dof.min(c.len()))
+            .filter(|&j| c[j].abs() > PIVOT_TOLERANCE * size)
+            .collect();
+        let &[a, b] = terms.as_slice() else {
+            continue;
+        };
+        for (i, j) in [(a, b), (b, a)] {
+            let ratio = (c[i] / c[j]).abs();
+            for (o, implies) in implies.iter_mut().enumerate() {
+                if let (Some(li), Some(lj)) =
+                    (order_limit(&limits[i], o), order_limit(&limits[j], o))
+                    && li * ratio <= lj
+                {
+                    implies[i][j] = true;
+                }
+            }
+        }
+    }
+    (0..dof)
+        .map(|j| {
+            std::array::from_fn(|o| {
+                (0..dof).any(|i| implies[o][i][j] && (i < j || !implies[o][j][i]))
+            })
+        })
+        .collect()
+}
+
 /// Solves `min ½ yᵀ P y + qᵀ y` s.t. `rows` with clarabel, counting the solve in `counts`.
 #[allow(clippy::too_many_arguments)]
 fn solve_qp(
@@ -1058,6 +1108,62 @@ mod tests {
             }
         }
         worst
+    }
+
+    #[test]
+    fn a_joint_that_follows_another_one_to_one_under_looser_limits_needs_no_rows() {
+        let limits = |v: [f64; 5], a: [f64; 5], j: Option<[f64; 5]>| -> Vec<Limits> {
+            (0..5)
+                .map(|i| Limits {
+                    velocity: v[i],
+                    acceleration: a[i],
+                    jerk: j.map(|j| j[i]),
+                    position: None,
+                })
+                .collect()
+        };
+        let paper = [
+            LinearCoupling::new(vec![0.0, 1.0, 1.0, 1.0, 0.0], 0.3).unwrap(),
+            LinearCoupling::new(vec![-1.0, 0.0, 0.0, 0.0, 1.0], -0.2).unwrap(),
+        ];
+        // Table 1: joint 5 follows joint 1 under 150 against 120 (75 against 50); the
+        // three-joint coupling implies nothing.
+        let table1 = limits(
+            [2.09, 2.09, 2.09, 2.62, 2.62],
+            [0.87, 0.87, 0.87, 1.31, 1.31],
+            Some([4.4, 4.4, 4.4, 6.5, 6.5]),
+        );
+        let implied = implied_limits(&paper, &table1);
+        assert_eq!(implied[4], [true, true, true]);
+        assert!(implied[..4].iter().all(|o| *o == [false; 3]));
+        // A tighter acceleration on joint 5 is its own; a jerk limit on one side only
+        // implies nothing.
+        let tight = limits(
+            [2.09, 2.09, 2.09, 2.62, 2.62],
+            [0.87, 0.87, 0.87, 1.31, 0.5],
+            None,
+        );
+        assert_eq!(implied_limits(&paper, &tight)[4], [true, false, false]);
+        assert_eq!(implied_limits(&paper, &tight)[0], [false, true, false]);
+        // Equal limits: the later joint is left out, never both.
+        let equal = limits([1.0; 5], [1.0; 5], Some([1.0; 5]));
+        let implied = implied_limits(&paper, &equal);
+        assert_eq!((implied[0], implied[4]), ([false; 3], [true; 3]));
+        // A ratio: q5 = 2 q1 + c needs joint 5's limits at least twice joint 1's.
+        let double = [LinearCoupling::new(vec![2.0, 0.0, 0.0, 0.0, -1.0], 0.0).unwrap()];
+        let implied = implied_limits(
+            &double,
+            &limits([1.0, 1.0, 1.0, 1.0, 2.0], [1.0, 1.0, 1.0, 1.0, 1.9], None),
+        );
+        assert_eq!(
+            (implied[0], implied[4]),
+            ([false, true, false], [true, false, false])
+        );
+        assert!(
+            implied_limits(&[], &table1)
+                .iter()
+                .all(|o| *o == [false; 3])
+        );
     }
 
     #[test]
