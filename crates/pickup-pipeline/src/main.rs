@@ -72,7 +72,7 @@ enum Command {
     /// Plan the whole pick tour of a field: every ball within reach, in the order of trips
     /// that minimises the total time, every leg a smooth, verified whole-arm motion.
     Tour {
-        /// Scenario file (TOML) with `task.basket` and [[balls]].
+        /// Scenario file (TOML) with `task.basket` and `[[balls]]`.
         file: PathBuf,
         /// Write report.json, trajectory.csv, tour.svg and report.html into this directory.
         #[arg(long)]
@@ -99,7 +99,7 @@ enum Command {
     },
     /// Forward kinematics: tool pose for joint values.
     Fk {
-        /// `paper-5dof` or a scenario file with a [robot] section.
+        /// `paper-5dof` or a scenario file with a `[robot]` section.
         #[arg(long)]
         robot: String,
         /// Length unit of the output (default: the file's `[units]`, m for `paper-5dof`).
@@ -118,7 +118,7 @@ enum Command {
     },
     /// Inverse kinematics: every branch for a tool position, pitch and yaw.
     Ik {
-        /// `paper-5dof` or a scenario file with a [robot] section.
+        /// `paper-5dof` or a scenario file with a `[robot]` section.
         #[arg(long)]
         robot: String,
         /// Length unit of the position (default: the file's `[units]`, m for `paper-5dof`).
@@ -135,7 +135,7 @@ enum Command {
         #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
         yaw: f64,
         /// Custom chains: solve for the position only (ignore pitch and yaw), as
-        /// `tool = { approach = "free" }` in a file's [task].
+        /// `tool = { approach = "free" }` in a file's `[task]`.
         #[arg(long)]
         free: bool,
         /// Print JSON instead of a table.
@@ -518,7 +518,7 @@ struct UnitArgs {
     angle: Option<AngleArg>,
 }
 
-/// The robot named on the command line (the preset, or a scenario file's [robot]) and the
+/// The robot named on the command line (the preset, or a scenario file's `[robot]`) and the
 /// units to speak: the flags where given, else the file's `[units]` (m and deg for the
 /// preset).
 fn robot_arg(name: &str, flags: UnitArgs) -> Result<(Robot, Units), Failure> {

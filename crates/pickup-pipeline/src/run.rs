@@ -1111,8 +1111,9 @@ fn execute_joints(
     }
 }
 
-/// Most rounds of [`execute_joints`] that split the pieces of a joint-space path where the
-/// timed motion's arm meets something, before the motion is timed `rest-to-rest`.
+/// Most rounds of the joint-space execution (`execute_joints`) that split the pieces of a
+/// joint-space path where the timed motion's arm meets something, before the motion is
+/// timed `rest-to-rest`.
 pub const MAX_CORNER_ROUNDS: usize = 4;
 
 /// The joint-space midpoint of two configurations.
@@ -1353,10 +1354,10 @@ fn end_configurations(
 /// joint's time-optimal rest-to-rest time under all its limits, the jerk limit included:
 /// [`quintic::rest_to_rest::limited_common_time`], the least over the end configurations
 /// the task allows), [`plan`] also times the held joint-space route's path
-/// ([`faster_held_route`]): within 10 % of the bound no route can gain more than 10 %.
+/// (`faster_held_route`): within 10 % of the bound no route can gain more than 10 %.
 pub const ROUTE_COMPARISON_RATIO: f64 = 1.1;
 
-/// Seeds of the held joint-space search that [`faster_held_route`] tries (`planner.rrt.seed`
+/// Seeds of the held joint-space search that `faster_held_route` tries (`planner.rrt.seed`
 /// plus multiples of [`crate::joint_plan::MAX_END_PAIRS`], so that no two tries share a
 /// run's seed): each draws another path, and the optimiser's result depends on which way
 /// round the obstacle the path goes.
@@ -1936,7 +1937,7 @@ const MAX_VERTICAL_POINTS: f64 = 80.0;
 /// branch do the planners plan a tool path between the raised points, executed within
 /// `planner.path_tolerance` as `plan` does. Consecutive legs must meet in one
 /// configuration, so a custom chain's leg starts only from its first clear IK solution at
-/// the start ([`first_clear_configuration`], what the tour's places take) and its joint-space
+/// the start (`first_clear_configuration`, what the tour's places take) and its joint-space
 /// route keeps the first clear solution at each end; otherwise, with `Verticals::default()`,
 /// this is [`plan`].
 ///

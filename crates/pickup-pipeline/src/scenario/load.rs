@@ -155,8 +155,11 @@ enum Dim {
     One,
     /// A length in the file's length unit.
     Length,
-    /// An angle (or angle/s, /s², /s³) in the file's angle unit.
+    /// An angle in the file's angle unit.
     Angle,
+    /// An angle per second to the given power (1 to 3: velocity, acceleration, jerk) in the
+    /// file's angle unit per second.
+    AngleRate(u8),
 }
 
 /// A number's dimension and bound.
@@ -173,7 +176,7 @@ enum Limit {
     Magnitude(f64),
 }
 
-use Dim::{Angle, Length, One};
+use Dim::{Angle, AngleRate, Length, One};
 use Limit::{Any, Between, Magnitude, NonNegative, Positive, PositiveUpTo};
 
 /// A coordinate or signed length: within the workcell.
@@ -214,6 +217,18 @@ fn num(v: f64) -> String {
 }
 
 /// `x` and its unit for a message (`2000 cm`; no unit for angles, times and ratios).
+/// The symbol of an angle per second to `power` (`deg/s`, `rad/s^2`, ...).
+fn angle_rate_symbol(unit: AngleUnit, power: u8) -> &'static str {
+    match (unit, power) {
+        (AngleUnit::Deg, 1) => "deg/s",
+        (AngleUnit::Deg, 2) => "deg/s^2",
+        (AngleUnit::Deg, _) => "deg/s^3",
+        (AngleUnit::Rad, 1) => "rad/s",
+        (AngleUnit::Rad, 2) => "rad/s^2",
+        (AngleUnit::Rad, _) => "rad/s^3",
+    }
+}
+
 fn with_unit(x: f64, unit: &str) -> String {
     let sep = if unit.is_empty() { "" } else { " " };
     format!("{}{sep}{unit}", num(x))
@@ -331,7 +346,10 @@ impl Loader<'_> {
         match dim {
             One => Some((1.0, "")),
             Length => self.length.map(|u| (u.metres(), u.symbol())),
-            Angle => self.angle.map(|u| (u.radians(), "")),
+            Angle => self.angle.map(|u| (u.radians(), u.symbol())),
+            AngleRate(power) => self
+                .angle
+                .map(|u| (u.radians(), angle_rate_symbol(u, power))),
         }
     }
 
@@ -814,18 +832,18 @@ fn robot(r: &mut Reader<'_, '_>) -> RobotSpec {
     };
     let (lengths, table1): (Vec<usize>, _) =
         (dof.into_iter().collect(), RobotSpec::table1_limits());
-    let mut per_joint = |key: &'static str, pick: fn(&Limits) -> f64| {
+    let mut per_joint = |key: &'static str, power: u8, pick: fn(&Limits) -> f64| {
         if let (false, Some(n)) = (paper, dof) {
             r.require(key, &format!("{n} per-joint limits"));
         }
         let default = paper.then(|| table1.iter().map(pick).collect());
-        r.nums(key, &lengths, (Angle, Positive))
+        r.nums(key, &lengths, (AngleRate(power), Positive))
             .or(default)
             .unwrap_or_default()
     };
-    let velocity = per_joint("max_velocity", |l| l.velocity);
-    let acceleration = per_joint("max_acceleration", |l| l.acceleration);
-    let jerk = r.nums("max_jerk", &lengths, (Angle, Positive));
+    let velocity = per_joint("max_velocity", 1, |l| l.velocity);
+    let acceleration = per_joint("max_acceleration", 2, |l| l.acceleration);
+    let jerk = r.nums("max_jerk", &lengths, (AngleRate(3), Positive));
     let mut link_radius = 0.0;
     r.num(
         "link_radius",

@@ -27,8 +27,11 @@ fn an_angle_beyond_one_turn_is_an_error_at_its_key() {
     assert_ne!(src, base, "the premise: the tool line is there");
     let ps = problems(&src);
     for (key, needle) in [
-        ("task.tool.pitch", "must be within ±360, found -1e308"),
-        ("task.tool.yaw", "must be within ±360, found 400"),
+        (
+            "task.tool.pitch",
+            "must be within ±360 deg, found -1e308 deg",
+        ),
+        ("task.tool.yaw", "must be within ±360 deg, found 400 deg"),
     ] {
         let p = ps.iter().find(|p| p.key == key);
         let p = p.unwrap_or_else(|| panic!("no problem for {key}: {ps:#?}"));
@@ -631,6 +634,57 @@ fn the_tool_tilt_key_loads_in_file_units_and_is_bounded() {
         let ps = problems(&with(&format!("tool = {{ max_tilt = {bad} }}")));
         assert_eq!(ps.len(), 1, "{bad}: {ps:?}");
         assert_eq!(ps[0].key, "task.tool.max_tilt", "{ps:?}");
-        assert!(ps[0].message.contains(bad), "{}", ps[0].message);
+        assert!(
+            ps[0].message.contains(&format!("found {bad} deg")),
+            "{}",
+            ps[0].message
+        );
+    }
+    let ps = problems(&with("tool = { max_tilt = 91 }"));
+    assert!(
+        ps[0].message.contains("must be > 0 and <= 90 deg"),
+        "{}",
+        ps[0].message
+    );
+}
+
+/// Angle rates speak the file's angle unit per second (`deg/s`, `rad/s^2`, ...).
+#[test]
+fn an_angle_rate_error_names_its_unit() {
+    let base = include_str!("../../../../scenarios/paper/general-obstacle.toml");
+    for (key, unit) in [
+        ("max_velocity", "deg/s"),
+        ("max_acceleration", "deg/s^2"),
+        ("max_jerk", "deg/s^3"),
+    ] {
+        let bad = format!("{key} = [1, 1, -2, 1, 1]");
+        let src = [
+            "max_velocity = [120, 120, 120, 150, 150]",
+            "max_acceleration = [50, 50, 50, 75, 75]",
+        ]
+        .iter()
+        .find(|line| line.starts_with(key))
+        .map_or_else(
+            || base.replace("[robot]", &format!("[robot]\n{bad}")),
+            |line| base.replace(line, &bad),
+        );
+        assert!(src.contains(&bad), "the premise: the key is in the file");
+        let ps = problems(&src);
+        let p = ps
+            .iter()
+            .find(|p| p.key.starts_with(&format!("robot.{key}")));
+        let p = p.unwrap_or_else(|| panic!("no problem for {key}: {ps:#?}"));
+        assert!(p.message.contains(&format!("found -2 {unit}")), "{p}");
+        let rad = src.replace("angle = \"deg\"", "angle = \"rad\"");
+        assert_ne!(rad, src, "the premise: the file's angle unit is deg");
+        let ps = problems(&rad);
+        let p = ps
+            .iter()
+            .find(|p| p.key.starts_with(&format!("robot.{key}")));
+        let unit = unit.replace("deg", "rad");
+        assert!(
+            p.is_some_and(|p| p.message.contains(&format!("found -2 {unit}"))),
+            "{ps:#?}"
+        );
     }
 }
