@@ -504,6 +504,67 @@ fn time_segment(
     })
 }
 
+/// Relative size of a coupling's velocity residual that [`keep_couplings`] takes as kept
+/// (the waypoints keep the couplings to `quintic::SMOOTH_COUPLING_TOLERANCE`, so the
+/// heuristic's averaged slopes keep them to about that over a duration).
+const VIA_COUPLING_TOLERANCE: f64 = 1e-9;
+
+/// Gauss-Seidel sweeps of [`keep_couplings`] over the couplings (couplings without a shared
+/// joint are kept after one).
+const VIA_COUPLING_SWEEPS: usize = 20;
+
+/// Via velocities `v` at one waypoint made to keep every coupling, the `held` joints
+/// (a position range's) kept at rest. The heuristic's velocities are averages of slopes
+/// between waypoints that keep the couplings, so they keep them too, except where the
+/// heuristic (a joint turning) or a range sets a joint at rest and the joints it is coupled
+/// with not. Those velocities are projected onto the couplings (the least change in the
+/// free joints' velocities, a few Gauss-Seidel sweeps over the couplings, each exact for
+/// its own); a coupling with no free joint rests all of its joints. With the accelerations
+/// at 0 and one duration per segment, every piece then keeps the couplings along its whole
+/// length: a quintic is linear in its boundary states.
+fn keep_couplings(v: &mut [f64], held: &[bool], couplings: &[quintic::LinearCoupling]) {
+    let residual = |v: &[f64], c: &quintic::LinearCoupling| -> (f64, f64) {
+        c.coefficients
+            .iter()
+            .zip(v)
+            .fold((0.0, 0.0), |(r, s), (a, x)| (r + a * x, s + (a * x).abs()))
+    };
+    let free = |j: usize| !held.get(j).copied().unwrap_or(false);
+    for _ in 0..VIA_COUPLING_SWEEPS {
+        let mut kept = true;
+        for c in couplings {
+            let (r, size) = residual(v, c);
+            if r.abs() <= VIA_COUPLING_TOLERANCE * size {
+                continue;
+            }
+            kept = false;
+            let norm: f64 = (0..v.len())
+                .filter(|&j| free(j))
+                .map(|j| c.coefficients.get(j).map_or(0.0, |a| a * a))
+                .sum();
+            for (j, x) in v.iter_mut().enumerate() {
+                let a = c.coefficients.get(j).copied().unwrap_or(0.0);
+                if norm > 0.0 && free(j) {
+                    *x -= r * a / norm;
+                } else if norm == 0.0 && a != 0.0 {
+                    *x = 0.0;
+                }
+            }
+        }
+        if kept {
+            return;
+        }
+    }
+    // Not kept after the sweeps (couplings that share joints): every coupled joint rests.
+    for c in couplings {
+        for (x, &a) in v.iter_mut().zip(&c.coefficients) {
+            if a != 0.0 {
+                *x = 0.0;
+            }
+        }
+    }
+}
+
 /// Times a joint path (one joint vector per point, rad) for the given limits.
 ///
 /// Rest-to-rest motion (the paper): each joint-segment pair independently, the segment as
@@ -512,9 +573,11 @@ fn time_segment(
 /// velocities are iterated to a fixed point (bounded rounds); then the configured method
 /// times every segment for the last velocities, judging all joints together. With position
 /// ranges in `limits`, a via piece that leaves one has its joint's velocities held at rest
-/// and the path is timed again (bounded rounds, `hold_past_ranges`). `smooth` motion keeps
-/// `couplings` between the joints along the whole motion (`quintic::smooth_coupled`; every
-/// waypoint must keep them); the other motions do not read them. The trajectory is
+/// and the path is timed again (bounded rounds, `hold_past_ranges`). `smooth` and `via`
+/// motion keep `couplings` between the joints along the whole motion
+/// (`quintic::smooth_coupled`; `via` rests the coupled joints together, [`keep_couplings`]);
+/// every waypoint must keep them. Rest-to-rest motion keeps them by itself: each piece
+/// moves every joint by the same rest-to-rest quintic shape over one duration. The trajectory is
 /// verified independently afterwards in any case.
 ///
 /// # Errors
@@ -563,7 +626,7 @@ pub fn time_path(
                 method: TimingMethod::Exact,
                 ..spec.clone()
             };
-            // The heuristic's velocities with the `held` ones at 0.
+            // The heuristic's velocities with the `held` ones at 0, the couplings kept.
             let via = |durations: &[f64], held: &[Vec<bool>]| {
                 let mut v = quintic::via_point_velocities(joints, durations)?;
                 for (vk, hk) in v.iter_mut().zip(held) {
@@ -572,6 +635,7 @@ pub fn time_path(
                             *x = 0.0;
                         }
                     }
+                    keep_couplings(vk, hk, couplings);
                 }
                 Ok::<_, TimingError>(v)
             };
@@ -1061,6 +1125,102 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The paper arm's tool couplings (`theta2 + theta3 + theta4`, `theta5 - theta1`).
+    fn tool_couplings(offsets: [f64; 2]) -> Vec<quintic::LinearCoupling> {
+        vec![
+            quintic::LinearCoupling::new(vec![0.0, 1.0, 1.0, 1.0, 0.0], offsets[0]).expect("c"),
+            quintic::LinearCoupling::new(vec![-1.0, 0.0, 0.0, 0.0, 1.0], offsets[1]).expect("c"),
+        ]
+    }
+
+    #[test]
+    fn via_velocities_keep_the_couplings_the_held_joints_at_rest() {
+        let couplings = tool_couplings([0.0, 0.0]);
+        // Joint 2 turns (the heuristic rests it), joints 3 and 4 do not.
+        let mut v = vec![0.3, 0.0, 0.5, -0.4, 0.3];
+        keep_couplings(&mut v, &[false; 5], &couplings);
+        let residual = |v: &[f64]| {
+            couplings
+                .iter()
+                .map(|c| c.residual(v) + c.offset)
+                .fold(0.0f64, |m, r| m.max(r.abs()))
+        };
+        assert!(residual(&v) <= 1e-15, "{v:?}");
+        // The least change: the residual 0.1 shared by the three joints.
+        assert!((v[1] + 0.1 / 3.0).abs() < 1e-15 && (v[2] - (0.5 - 0.1 / 3.0)).abs() < 1e-15);
+        assert!(v[0].to_bits() == 0.3f64.to_bits() && v[4].to_bits() == 0.3f64.to_bits());
+        // A held joint stays at rest; the others take the change.
+        let mut v = vec![0.3, 0.0, 0.5, -0.4, 0.3];
+        keep_couplings(&mut v, &[false, true, false, false, false], &couplings);
+        assert!(v[1].abs() <= 0.0, "{v:?}");
+        assert!(residual(&v) <= 1e-15, "{v:?}");
+        // Every joint of a coupling held but one moving: all of it rests.
+        let mut v = vec![0.3, 0.0, 0.5, -0.4, 0.0];
+        keep_couplings(&mut v, &[false, false, false, false, true], &couplings);
+        assert!(v[0].abs() <= 0.0 && v[4].abs() <= 0.0, "{v:?}");
+        assert!(residual(&v) <= 1e-15, "{v:?}");
+    }
+
+    #[test]
+    fn via_motion_keeps_the_couplings_along_every_piece() {
+        use rand_chacha::ChaCha8Rng;
+        use rand_core::{RngCore, SeedableRng};
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let s = experiment2();
+        let spec = TimingSpec {
+            motion: Motion::Via,
+            method: TimingMethod::Exact,
+            ..s.timing.clone()
+        };
+        let limits = crate::scenario::RobotSpec::table1_limits();
+        let mut rested = 0;
+        for case in 0..40 {
+            let offsets = [unit() - 0.5, unit() - 0.5];
+            let couplings = tool_couplings(offsets);
+            // Random joints 1-3; joints 4 and 5 from the couplings.
+            let joints: Vec<Vec<f64>> = (0..3 + case % 6)
+                .map(|_| {
+                    let q: Vec<f64> = (0..3).map(|_| 2.0 * unit() - 1.0).collect();
+                    vec![
+                        q[0],
+                        q[1],
+                        q[2],
+                        offsets[0] - q[1] - q[2],
+                        offsets[1] + q[0],
+                    ]
+                })
+                .collect();
+            let t = time_path(&spec, &joints, &limits, &couplings).expect("timed");
+            // The heuristic rests a joint where it turns; count the waypoints where one of
+            // joints 2-4 rests and another does not (the coupling needed the projection).
+            rested += (1..joints.len() - 1)
+                .filter(|&k| {
+                    let turns = |j: usize| {
+                        (joints[k][j] - joints[k - 1][j]) * (joints[k + 1][j] - joints[k][j]) <= 0.0
+                    };
+                    (1..4).any(turns) && !(1..4).all(turns)
+                })
+                .count();
+            // Sampled, independently of the velocities: every coupling along every piece.
+            let pieces: Vec<Vec<Quintic>> = (0..5).map(|j| via_pieces(&joints, &t, j)).collect();
+            for (i, segment) in t.segments.iter().enumerate() {
+                for k in 0..=200 {
+                    let time = segment.duration * f64::from(k) / 200.0;
+                    let q: Vec<f64> = pieces.iter().map(|p| p[i].position(time)).collect();
+                    for c in &couplings {
+                        let r = c.residual(&q);
+                        assert!(r.abs() <= 1e-9, "case {case} segment {i} t {time}: {r}");
+                    }
+                }
+            }
+        }
+        assert!(
+            rested > 10,
+            "the premise: turning joints among coupled ones ({rested})"
+        );
     }
 
     #[test]

@@ -257,6 +257,10 @@ fn smooth_motion_on_experiment_2_is_faster_than_via_and_verified() {
     // the report's 0.001 deg, against the 2 deg it may tilt.
     assert_eq!(smooth["verification"]["max_tool_tilt"].as_f64(), Some(0.0));
     assert_eq!(smooth["verification"]["max_tilt"].as_f64(), Some(2.0));
+    // So does via: its velocities keep the couplings where the heuristic rests one joint of
+    // them (it tilted the tool 1.138 deg here before).
+    assert_eq!(via["verification"]["verified"], true);
+    assert_eq!(via["verification"]["max_tool_tilt"].as_f64(), Some(0.0));
     let ratio = smooth["verification"]["max_acceleration_ratio"]
         .as_f64()
         .expect("ratio");
