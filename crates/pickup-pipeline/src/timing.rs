@@ -1127,6 +1127,21 @@ mod tests {
         }
     }
 
+    /// Experiment 2's timing with exact via motion, and uniform numbers in [0, 1) from
+    /// `seed`.
+    fn exact_via(seed: u64) -> (TimingSpec, impl FnMut() -> f64) {
+        use rand_chacha::ChaCha8Rng;
+        use rand_core::{RngCore, SeedableRng};
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let unit = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+        let spec = TimingSpec {
+            motion: Motion::Via,
+            method: TimingMethod::Exact,
+            ..experiment2().timing
+        };
+        (spec, unit)
+    }
+
     /// The paper arm's tool couplings (`theta2 + theta3 + theta4`, `theta5 - theta1`).
     fn tool_couplings(offsets: [f64; 2]) -> Vec<quintic::LinearCoupling> {
         vec![
@@ -1165,16 +1180,7 @@ mod tests {
 
     #[test]
     fn via_motion_keeps_the_couplings_along_every_piece() {
-        use rand_chacha::ChaCha8Rng;
-        use rand_core::{RngCore, SeedableRng};
-        let mut rng = ChaCha8Rng::seed_from_u64(21);
-        let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        let s = experiment2();
-        let spec = TimingSpec {
-            motion: Motion::Via,
-            method: TimingMethod::Exact,
-            ..s.timing.clone()
-        };
+        let (spec, mut unit) = exact_via(21);
         let limits = crate::scenario::RobotSpec::table1_limits();
         let mut rested = 0;
         for case in 0..40 {
@@ -1225,16 +1231,7 @@ mod tests {
 
     #[test]
     fn via_motions_over_random_paths_stay_within_ranges_as_tight_as_the_waypoints() {
-        use rand_chacha::ChaCha8Rng;
-        use rand_core::{RngCore, SeedableRng};
-        let mut rng = ChaCha8Rng::seed_from_u64(9);
-        let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
-        let s = experiment2();
-        let spec = TimingSpec {
-            motion: Motion::Via,
-            method: TimingMethod::Exact,
-            ..s.timing.clone()
-        };
+        let (spec, mut unit) = exact_via(9);
         // Whether the via motion of `joints` leaves `limits`' ranges, by dense sampling
         // (independent of the exact extrema the holds use); checks the rate limits too.
         let leaves = |joints: &[Vec<f64>], t: &PathTiming, limits: &[Limits], case: usize| {
