@@ -519,10 +519,17 @@ const VIA_COUPLING_SWEEPS: usize = 20;
 /// heuristic (a joint turning) or a range sets a joint at rest and the joints it is coupled
 /// with not. Those velocities are projected onto the couplings (the least change in the
 /// free joints' velocities, a few Gauss-Seidel sweeps over the couplings, each exact for
-/// its own); a coupling with no free joint rests all of its joints. With the accelerations
-/// at 0 and one duration per segment, every piece then keeps the couplings along its whole
-/// length: a quintic is linear in its boundary states.
-fn keep_couplings(v: &mut [f64], held: &[bool], couplings: &[quintic::LinearCoupling]) {
+/// its own); a coupling with no free joint rests all of its joints, and so does one whose
+/// projection takes a joint past its velocity limit in `limits` (no duration would time a
+/// piece that starts there). With the accelerations at 0 and one duration per segment,
+/// every piece then keeps the couplings along its whole length: a quintic is linear in its
+/// boundary states.
+fn keep_couplings(
+    v: &mut [f64],
+    held: &[bool],
+    limits: &[Limits],
+    couplings: &[quintic::LinearCoupling],
+) {
     let residual = |v: &[f64], c: &quintic::LinearCoupling| -> (f64, f64) {
         c.coefficients
             .iter()
@@ -552,14 +559,26 @@ fn keep_couplings(v: &mut [f64], held: &[bool], couplings: &[quintic::LinearCoup
             }
         }
         if kept {
-            return;
+            break;
         }
     }
-    // Not kept after the sweeps (couplings that share joints): every coupled joint rests.
+    let over = |j: usize, x: f64| limits.get(j).is_some_and(|l| x.abs() > l.velocity);
+    let kept = couplings.iter().all(|c| {
+        let (r, size) = residual(v, c);
+        r.abs() <= VIA_COUPLING_TOLERANCE * size
+    });
+    // Not kept after the sweeps (couplings that share joints) or past a limit: the joints of
+    // every such coupling rest.
     for c in couplings {
-        for (x, &a) in v.iter_mut().zip(&c.coefficients) {
-            if a != 0.0 {
-                *x = 0.0;
+        let past = v
+            .iter()
+            .enumerate()
+            .any(|(j, &x)| c.coefficients.get(j).is_some_and(|&a| a != 0.0) && over(j, x));
+        if !kept || past {
+            for (x, &a) in v.iter_mut().zip(&c.coefficients) {
+                if a != 0.0 {
+                    *x = 0.0;
+                }
             }
         }
     }
@@ -575,10 +594,10 @@ fn keep_couplings(v: &mut [f64], held: &[bool], couplings: &[quintic::LinearCoup
 /// ranges in `limits`, a via piece that leaves one has its joint's velocities held at rest
 /// and the path is timed again (bounded rounds, `hold_past_ranges`). `smooth` and `via`
 /// motion keep `couplings` between the joints along the whole motion
-/// (`quintic::smooth_coupled`; `via` rests the coupled joints together, [`keep_couplings`]);
-/// every waypoint must keep them. Rest-to-rest motion keeps them by itself: each piece
-/// moves every joint by the same rest-to-rest quintic shape over one duration. The trajectory is
-/// verified independently afterwards in any case.
+/// (`quintic::smooth_coupled`; `via` projects its velocities onto them,
+/// [`keep_couplings`]); every waypoint must keep them. Rest-to-rest motion keeps them by
+/// itself: each piece moves every joint by the same rest-to-rest quintic shape over one
+/// duration. The trajectory is verified independently afterwards in any case.
 ///
 /// # Errors
 /// [`TimingError`] naming the segment and joint.
@@ -635,7 +654,7 @@ pub fn time_path(
                             *x = 0.0;
                         }
                     }
-                    keep_couplings(vk, hk, couplings);
+                    keep_couplings(vk, hk, limits, couplings);
                 }
                 Ok::<_, TimingError>(v)
             };
@@ -1153,9 +1172,10 @@ mod tests {
     #[test]
     fn via_velocities_keep_the_couplings_the_held_joints_at_rest() {
         let couplings = tool_couplings([0.0, 0.0]);
+        let limits = vec![Limits::new(1.0, 1.0).expect("limits"); 5];
         // Joint 2 turns (the heuristic rests it), joints 3 and 4 do not.
         let mut v = vec![0.3, 0.0, 0.5, -0.4, 0.3];
-        keep_couplings(&mut v, &[false; 5], &couplings);
+        keep_couplings(&mut v, &[false; 5], &limits, &couplings);
         let residual = |v: &[f64]| {
             couplings
                 .iter()
@@ -1168,14 +1188,33 @@ mod tests {
         assert!(v[0].to_bits() == 0.3f64.to_bits() && v[4].to_bits() == 0.3f64.to_bits());
         // A held joint stays at rest; the others take the change.
         let mut v = vec![0.3, 0.0, 0.5, -0.4, 0.3];
-        keep_couplings(&mut v, &[false, true, false, false, false], &couplings);
+        keep_couplings(
+            &mut v,
+            &[false, true, false, false, false],
+            &limits,
+            &couplings,
+        );
         assert!(v[1].abs() <= 0.0, "{v:?}");
         assert!(residual(&v) <= 1e-15, "{v:?}");
         // Every joint of a coupling held but one moving: all of it rests.
         let mut v = vec![0.3, 0.0, 0.5, -0.4, 0.0];
-        keep_couplings(&mut v, &[false, false, false, false, true], &couplings);
+        keep_couplings(
+            &mut v,
+            &[false, false, false, false, true],
+            &limits,
+            &couplings,
+        );
         assert!(v[0].abs() <= 0.0 && v[4].abs() <= 0.0, "{v:?}");
         assert!(residual(&v) <= 1e-15, "{v:?}");
+        // A projection past a velocity limit (with joint 4's limit 1.5, joint 3 at 0.98
+        // gains 0.42 / 3): the coupling rests; the other keeps its velocities. (With equal
+        // limits a projected velocity `(2 v3 - v4) / 3` stays within them.)
+        let mut wide = limits.clone();
+        wide[3] = Limits::new(1.5, 1.0).expect("limits");
+        let mut v = vec![0.3, 0.0, 0.98, -1.4, 0.3];
+        keep_couplings(&mut v, &[false; 5], &wide, &couplings);
+        assert!(v[1..4].iter().all(|x| x.abs() <= 0.0), "{v:?}");
+        assert!(v[0].to_bits() == 0.3f64.to_bits() && v[4].to_bits() == 0.3f64.to_bits());
     }
 
     #[test]

@@ -55,11 +55,11 @@
 //!    a cutting plane there): the subproblem has a few rows per piece. Under a coupling
 //!    between two joints (with [`smooth_coupled`] or [`optimal`]) the limits one joint's
 //!    rows imply for the other (the paper arm's `theta5 = theta1 + c` under looser limits)
-//!    get no rows of their own: experiment 2 held, 193.5 M → 178.2 M instructions, with the
-//!    jerk limit 602.5 M → 484.4 M (the certificate still checks every joint). The cost of a solve
-//!    is about proportional to its rows (measured: 3 k instructions per collocation row
-//!    and interior-point iteration), and the one-sided rows took experiment 2 from 1.279 G
-//!    to 0.978 G instructions for the same totals.
+//!    get no rows of their own: experiment 2 held, 193.5 M → 178.2 M instructions, with
+//!    the jerk limit 602.5 M → 484.4 M (the certificate still checks every joint). The
+//!    cost of a solve is about proportional to its rows (measured: 3 k instructions per
+//!    collocation row and interior-point iteration), and the one-sided rows took
+//!    experiment 2 from 1.279 G to 0.978 G instructions for the same totals.
 //!    **Correction rounds** (at most [`SplineOptions::max_cut_rounds`]) then evaluate the
 //!    trial spline exactly: where a true peak of a trial piece exceeds its limit, a row is
 //!    added at that phase (a cutting plane: the grid only samples "for every phase"), and
