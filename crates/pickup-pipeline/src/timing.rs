@@ -504,12 +504,12 @@ fn time_segment(
     })
 }
 
-/// Relative size of a coupling's velocity residual that [`keep_couplings`] takes as kept
+/// Relative size of a coupling's velocity residual that `keep_couplings` takes as kept
 /// (the waypoints keep the couplings to `quintic::SMOOTH_COUPLING_TOLERANCE`, so the
 /// heuristic's averaged slopes keep them to about that over a duration).
 const VIA_COUPLING_TOLERANCE: f64 = 1e-9;
 
-/// Gauss-Seidel sweeps of [`keep_couplings`] over the couplings (couplings without a shared
+/// Gauss-Seidel sweeps of `keep_couplings` over the couplings (couplings without a shared
 /// joint are kept after one).
 const VIA_COUPLING_SWEEPS: usize = 20;
 
@@ -595,7 +595,7 @@ fn keep_couplings(
 /// and the path is timed again (bounded rounds, `hold_past_ranges`). `smooth` and `via`
 /// motion keep `couplings` between the joints along the whole motion
 /// (`quintic::smooth_coupled`; `via` projects its velocities onto them,
-/// [`keep_couplings`]); every waypoint must keep them. Rest-to-rest motion keeps them by
+/// `keep_couplings`); every waypoint must keep them. Rest-to-rest motion keeps them by
 /// itself: each piece moves every joint by the same rest-to-rest quintic shape over one
 /// duration. The trajectory is verified independently afterwards in any case.
 ///
