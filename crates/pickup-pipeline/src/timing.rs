@@ -509,78 +509,129 @@ fn time_segment(
 /// heuristic's averaged slopes keep them to about that over a duration).
 const VIA_COUPLING_TOLERANCE: f64 = 1e-9;
 
-/// Gauss-Seidel sweeps of `keep_couplings` over the couplings (couplings without a shared
-/// joint are kept after one).
-const VIA_COUPLING_SWEEPS: usize = 20;
-
 /// Via velocities `v` at one waypoint made to keep every coupling, the `held` joints
 /// (a position range's) kept at rest. The heuristic's velocities are averages of slopes
 /// between waypoints that keep the couplings, so they keep them too, except where the
 /// heuristic (a joint turning) or a range sets a joint at rest and the joints it is coupled
-/// with not. Those velocities are projected onto the couplings (the least change in the
-/// free joints' velocities, a few Gauss-Seidel sweeps over the couplings, each exact for
-/// its own); a coupling with no free joint rests all of its joints, and so does one whose
-/// projection takes a joint past its velocity limit in `limits` (no duration would time a
-/// piece that starts there). With the accelerations at 0 and one duration per segment,
-/// every piece then keeps the couplings along its whole length: a quintic is linear in its
-/// boundary states.
+/// with not. Those velocities are projected onto the couplings: the least change of the
+/// free joints' velocities (`project_onto_couplings`). A coupling the projection cannot keep
+/// (no free joint moves it) or that takes one of its joints past its velocity limit in
+/// `limits` (no duration would time a piece that starts there) has its joints held at rest
+/// too, and the rest is projected again; each such round holds at least one more joint, so
+/// at most `dof` rounds, and all coupled joints rest if any were left. With the
+/// accelerations at 0 and one duration per segment, every piece then keeps the couplings
+/// along its whole length: a quintic is linear in its boundary states.
 fn keep_couplings(
     v: &mut [f64],
     held: &[bool],
     limits: &[Limits],
     couplings: &[quintic::LinearCoupling],
 ) {
-    let residual = |v: &[f64], c: &quintic::LinearCoupling| -> (f64, f64) {
-        c.coefficients
-            .iter()
-            .zip(v)
-            .fold((0.0, 0.0), |(r, s), (a, x)| (r + a * x, s + (a * x).abs()))
+    let coefficient =
+        |c: &quintic::LinearCoupling, j: usize| c.coefficients.get(j).copied().unwrap_or(0.0);
+    let kept = |v: &[f64], c: &quintic::LinearCoupling| {
+        let (r, size) = (0..v.len()).fold((0.0f64, 0.0f64), |(r, s), j| {
+            let t = coefficient(c, j) * v[j];
+            (r + t, s + t.abs())
+        });
+        r.abs() <= VIA_COUPLING_TOLERANCE * size
     };
-    let free = |j: usize| !held.get(j).copied().unwrap_or(false);
-    for _ in 0..VIA_COUPLING_SWEEPS {
-        let mut kept = true;
-        for c in couplings {
-            let (r, size) = residual(v, c);
-            if r.abs() <= VIA_COUPLING_TOLERANCE * size {
-                continue;
+    let mut held: Vec<bool> = (0..v.len())
+        .map(|j| held.get(j).copied().unwrap_or(false))
+        .collect();
+    for _ in 0..=v.len() {
+        for (x, &h) in v.iter_mut().zip(&held) {
+            if h {
+                *x = 0.0;
             }
-            kept = false;
-            let norm: f64 = (0..v.len())
-                .filter(|&j| free(j))
-                .map(|j| c.coefficients.get(j).map_or(0.0, |a| a * a))
-                .sum();
-            for (j, x) in v.iter_mut().enumerate() {
-                let a = c.coefficients.get(j).copied().unwrap_or(0.0);
-                if norm > 0.0 && free(j) {
-                    *x -= r * a / norm;
-                } else if norm == 0.0 && a != 0.0 {
-                    *x = 0.0;
+        }
+        project_onto_couplings(v, &held, couplings);
+        let mut changed = false;
+        for c in couplings {
+            let past = (0..v.len()).any(|j| {
+                coefficient(c, j) != 0.0 && limits.get(j).is_some_and(|l| v[j].abs() > l.velocity)
+            });
+            if past || !kept(v, c) {
+                for (j, h) in held.iter_mut().enumerate() {
+                    if coefficient(c, j) != 0.0 && !*h {
+                        *h = true;
+                        changed = true;
+                    }
                 }
             }
         }
-        if kept {
-            break;
+        if !changed {
+            return;
         }
     }
-    let over = |j: usize, x: f64| limits.get(j).is_some_and(|l| x.abs() > l.velocity);
-    let kept = couplings.iter().all(|c| {
-        let (r, size) = residual(v, c);
-        r.abs() <= VIA_COUPLING_TOLERANCE * size
-    });
-    // Not kept after the sweeps (couplings that share joints) or past a limit: the joints of
-    // every such coupling rest.
     for c in couplings {
-        let past = v
-            .iter()
-            .enumerate()
-            .any(|(j, &x)| c.coefficients.get(j).is_some_and(|&a| a != 0.0) && over(j, x));
-        if !kept || past {
-            for (x, &a) in v.iter_mut().zip(&c.coefficients) {
-                if a != 0.0 {
-                    *x = 0.0;
+        for (j, x) in v.iter_mut().enumerate() {
+            if coefficient(c, j) != 0.0 {
+                *x = 0.0;
+            }
+        }
+    }
+}
+
+/// `v` moved, in the joints not `held`, by the least change (Euclidean) that zeroes every
+/// coupling's residual `Σ c_j v_j`: `v_F -= A_Fᵀ λ` with `(A_F A_Fᵀ) λ = A v`, the small
+/// system (one row per coupling) solved by Gaussian elimination with partial pivoting. A
+/// coupling that depends on the others, or has no free joint, gets no multiplier (its
+/// residual is left to the caller).
+fn project_onto_couplings(v: &mut [f64], held: &[bool], couplings: &[quintic::LinearCoupling]) {
+    let k = couplings.len();
+    if k == 0 {
+        return;
+    }
+    let a = |r: usize, j: usize| {
+        if held[j] {
+            0.0
+        } else {
+            couplings[r].coefficients.get(j).copied().unwrap_or(0.0)
+        }
+    };
+    let full = |r: usize, j: usize| couplings[r].coefficients.get(j).copied().unwrap_or(0.0);
+    let n = v.len();
+    let mut m: Vec<Vec<f64>> = (0..k)
+        .map(|r| {
+            (0..k)
+                .map(|q| (0..n).map(|j| a(r, j) * a(q, j)).sum())
+                .collect()
+        })
+        .collect();
+    let mut rhs: Vec<f64> = (0..k)
+        .map(|r| (0..n).map(|j| full(r, j) * v[j]).sum())
+        .collect();
+    let scale = (0..k).fold(0.0f64, |s, r| s.max(m[r][r]));
+    let mut pivot_of = vec![None; k];
+    let mut used = vec![false; k];
+    for col in 0..k {
+        let best = (0..k)
+            .filter(|&r| !used[r])
+            .max_by(|&x, &y| m[x][col].abs().total_cmp(&m[y][col].abs()));
+        let Some(p) = best.filter(|&p| m[p][col].abs() > 1e-12 * scale) else {
+            continue;
+        };
+        used[p] = true;
+        pivot_of[col] = Some(p);
+        for r in 0..k {
+            if r != p {
+                let f = m[r][col] / m[p][col];
+                if f != 0.0 {
+                    let pivot_row = m[p].clone();
+                    for (x, y) in m[r].iter_mut().zip(&pivot_row) {
+                        *x -= f * y;
+                    }
+                    rhs[r] -= f * rhs[p];
                 }
             }
         }
+    }
+    let lambda: Vec<f64> = (0..k)
+        .map(|col| pivot_of[col].map_or(0.0, |p| rhs[p] / m[p][col]))
+        .collect();
+    for (j, x) in v.iter_mut().enumerate() {
+        *x -= (0..k).map(|r| a(r, j) * lambda[r]).sum::<f64>();
     }
 }
 
@@ -1196,7 +1247,7 @@ mod tests {
         );
         assert!(v[1].abs() <= 0.0, "{v:?}");
         assert!(residual(&v) <= 1e-15, "{v:?}");
-        // Every joint of a coupling held but one moving: all of it rests.
+        // One free joint in a coupling follows the held one: joint 5 at rest, so joint 1.
         let mut v = vec![0.3, 0.0, 0.5, -0.4, 0.0];
         keep_couplings(
             &mut v,
@@ -1206,6 +1257,49 @@ mod tests {
         );
         assert!(v[0].abs() <= 0.0 && v[4].abs() <= 0.0, "{v:?}");
         assert!(residual(&v) <= 1e-15, "{v:?}");
+        // Held joints are set at rest, whatever they were given.
+        let mut v = vec![0.3, 0.2, 0.5, -0.4, 0.3];
+        keep_couplings(
+            &mut v,
+            &[false, true, true, true, false],
+            &limits,
+            &couplings,
+        );
+        assert!(v[1..4].iter().all(|x| x.abs() <= 0.0), "{v:?}");
+        assert!(residual(&v) <= 1e-15, "{v:?}");
+        // Couplings that share a joint (q1 + q2, q2 + q3 held): one exact projection, not
+        // a rest of every coupled joint; the fifth joint untouched.
+        let shared = vec![
+            quintic::LinearCoupling::new(vec![1.0, 1.0, 0.0, 0.0, 0.0], 0.0).expect("c"),
+            quintic::LinearCoupling::new(vec![0.0, 1.0, 1.0, 0.0, 0.0], 0.0).expect("c"),
+        ];
+        let kept = |v: &[f64]| {
+            shared
+                .iter()
+                .map(|c| c.residual(v).abs())
+                .fold(0.0, f64::max)
+        };
+        let mut v = vec![0.2, 0.0, 0.3, 0.1, 0.7];
+        keep_couplings(&mut v, &[false; 5], &limits, &shared);
+        assert!(kept(&v) <= 1e-15, "{v:?}");
+        assert!(v[..3].iter().all(|x| x.abs() > 0.01), "{v:?}");
+        assert!(v[4].to_bits() == 0.7f64.to_bits());
+        // The least change: v - v0 is in the couplings' row space (1,1,0) and (0,1,1),
+        // i.e. orthogonal to their null space (1,-1,1).
+        let change = [v[0] - 0.2, v[1], v[2] - 0.3];
+        assert!(
+            (change[0] - change[1] + change[2]).abs() <= 1e-15,
+            "{change:?}"
+        );
+        // A shared coupling pushed past a limit: its joints rest, the other one is kept by
+        // its remaining free joint (q2 + q3 with q2 at rest: q3 at rest too).
+        let mut tight = limits.clone();
+        tight[0] = Limits::new(0.05, 1.0).expect("limits");
+        let mut v = vec![0.2, 0.0, 0.3, 0.1, 0.7];
+        keep_couplings(&mut v, &[false; 5], &tight, &shared);
+        assert!(kept(&v) <= 1e-15, "{v:?}");
+        assert!(v[..3].iter().all(|x| x.abs() <= 0.0), "{v:?}");
+        assert!(v[3].to_bits() == 0.1f64.to_bits());
         // A projection past a velocity limit (with joint 4's limit 1.5, joint 3 at 0.98
         // gains 0.42 / 3): the coupling rests; the other keeps its velocities. (With equal
         // limits a projected velocity `(2 v3 - v4) / 3` stays within them.)
@@ -1221,7 +1315,7 @@ mod tests {
     fn via_motion_keeps_the_couplings_along_every_piece() {
         let (spec, mut unit) = exact_via(21);
         let limits = crate::scenario::RobotSpec::table1_limits();
-        let mut rested = 0;
+        let (mut rested, mut moving) = (0, 0);
         for case in 0..40 {
             let offsets = [unit() - 0.5, unit() - 0.5];
             let couplings = tool_couplings(offsets);
@@ -1241,13 +1335,20 @@ mod tests {
             let t = time_path(&spec, &joints, &limits, &couplings).expect("timed");
             // The heuristic rests a joint where it turns; count the waypoints where one of
             // joints 2-4 rests and another does not (the coupling needed the projection).
-            rested += (1..joints.len() - 1)
+            let needed: Vec<usize> = (1..joints.len() - 1)
                 .filter(|&k| {
                     let turns = |j: usize| {
                         (joints[k][j] - joints[k - 1][j]) * (joints[k + 1][j] - joints[k][j]) <= 0.0
                     };
                     (1..4).any(turns) && !(1..4).all(turns)
                 })
+                .collect();
+            rested += needed.len();
+            // There the projection keeps the coupled joints moving (resting them all would
+            // also keep the coupling, slower).
+            moving += needed
+                .iter()
+                .filter(|&&k| (1..4).all(|j| t.velocities[k][j].abs() > 1e-6))
                 .count();
             // Sampled, independently of the velocities: every coupling along every piece.
             let pieces: Vec<Vec<Quintic>> = (0..5).map(|j| via_pieces(&joints, &t, j)).collect();
@@ -1265,6 +1366,10 @@ mod tests {
         assert!(
             rested > 10,
             "the premise: turning joints among coupled ones ({rested})"
+        );
+        assert!(
+            2 * moving > rested,
+            "the coupled joints keep moving at {moving} of {rested}"
         );
     }
 

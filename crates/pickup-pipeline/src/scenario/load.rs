@@ -216,7 +216,6 @@ fn num(v: f64) -> String {
     }
 }
 
-/// `x` and its unit for a message (`2000 cm`; no unit for angles, times and ratios).
 /// The symbol of an angle per second to `power` (`deg/s`, `rad/s^2`, ...).
 fn angle_rate_symbol(unit: AngleUnit, power: u8) -> &'static str {
     match (unit, power) {
@@ -229,6 +228,8 @@ fn angle_rate_symbol(unit: AngleUnit, power: u8) -> &'static str {
     }
 }
 
+/// `x` and its unit for a message (`2000 cm`, `91 deg`, `-2 rad/s^2`; no unit for times
+/// and ratios).
 fn with_unit(x: f64, unit: &str) -> String {
     let sep = if unit.is_empty() { "" } else { " " };
     format!("{}{sep}{unit}", num(x))
@@ -340,8 +341,8 @@ impl Loader<'_> {
         self.diagnostics.len() == mark && self.length.is_some() && self.angle.is_some()
     }
 
-    /// SI per file unit of `dim` and the unit's symbol for messages (lengths only); `None`
-    /// when the file's unit is wrong.
+    /// SI per file unit of `dim` and the unit's symbol for messages (lengths, angles and
+    /// angle rates; none for dimensionless numbers); `None` when the file's unit is wrong.
     fn scale(&self, dim: Dim) -> Option<(f64, &'static str)> {
         match dim {
             One => Some((1.0, "")),

@@ -859,7 +859,10 @@ struct Accuracy {
 /// paper arm's `theta5 = theta1 + c` under Table 1's 150 against 120 deg/s (75 against
 /// 50 deg/s²) leaves joint 5's rows to joint 1's. Of two joints that imply each other, the
 /// later one is left out. Position ranges are never implied (the offset moves them), and the
-/// certificate still checks every limit of every joint.
+/// certificate still checks every limit of every joint. The waypoints keep the couplings
+/// only to the caller's tolerance ([`crate::SMOOTH_COUPLING_TOLERANCE`] by default), so a
+/// left-out limit can be passed by that much over a piece: the certificate then scales or
+/// rejects the step, which costs a step, never a wrong result.
 fn implied_limits(couplings: &[LinearCoupling], limits: &[Limits]) -> Vec<[bool; 3]> {
     let dof = limits.len();
     let order_limit = |l: &Limits, o: usize| match o {
