@@ -975,7 +975,7 @@ impl ClearanceCheck<'_> {
         let travel = self.travel(ta, tb);
         let radius = |t: f64| {
             self.robot
-                .tool_position(&self.trajectory.sample_at(t).position)
+                .tool_position(&self.trajectory.position_at(t))
                 .map_or(f64::NAN, |p| p.truncate().length())
         };
         let r = radius(ta).min(radius(tb)) - 0.5 * travel;
@@ -1009,7 +1009,7 @@ impl ClearanceCheck<'_> {
                 if !self.spend_probe() {
                     return Ok(None);
                 }
-                self.tilt_pose(held, t, &self.trajectory.sample_at(t).position)
+                self.tilt_pose(held, t, &self.trajectory.position_at(t))
                     .map(Some)
             },
         )?;
@@ -1043,7 +1043,7 @@ impl ClearanceCheck<'_> {
                 if !self.spend_probe() {
                     return Ok(None);
                 }
-                self.pose(t, &self.trajectory.sample_at(t).position)
+                self.pose(t, &self.trajectory.position_at(t))
             })?;
         for (slot, c) in [(&mut self.tool, tool), (&mut self.links, links)] {
             Self::record(slot, c.at, c.minimum, c.lower_bound, c.tag.0, c.tag.1);
@@ -1071,7 +1071,7 @@ impl ClearanceCheck<'_> {
                 if !self.spend_probe() {
                     return Ok(None);
                 }
-                self.body_pose(t, &self.trajectory.sample_at(t).position)
+                self.body_pose(t, &self.trajectory.position_at(t))
             })?;
         Self::record_body(&mut self.ground, &ground);
         Self::record_body(&mut self.self_collision, &own);

@@ -388,21 +388,47 @@ impl Trajectory {
     /// The sample at time `t` (s), clamped to `[0, total_duration]` (NaN evaluates at 0).
     #[must_use]
     pub fn sample_at(&self, t: f64) -> Sample {
-        let t = if t.is_nan() {
+        let t = self.clamped(t);
+        self.sample_in(self.segment_index(t), t)
+    }
+
+    /// `t` clamped to `[0, total_duration]`, NaN to 0.
+    fn clamped(&self, t: f64) -> f64 {
+        if t.is_nan() {
             0.0
         } else {
             t.clamp(0.0, self.total)
-        };
-        self.sample_in(self.segment_index(t), t)
+        }
+    }
+
+    /// The time within segment `i` of trajectory time `t` (the final instant is the last
+    /// segment's end).
+    fn local_time(&self, i: usize, t: f64) -> f64 {
+        if t >= self.total {
+            self.segments[i].duration
+        } else {
+            t - self.starts[i]
+        }
+    }
+
+    /// The joint positions (rad) at time `t` (s), clamped as in [`Trajectory::sample_at`]:
+    /// its `position`, bit for bit, without the velocities and accelerations (what a
+    /// position probe needs: a third of the evaluations and one allocation instead of three).
+    #[must_use]
+    pub fn position_at(&self, t: f64) -> Vec<f64> {
+        let t = self.clamped(t);
+        let i = self.segment_index(t);
+        let local = self.local_time(i, t);
+        self.segments[i]
+            .joints()
+            .iter()
+            .map(|q| q.position(local))
+            .collect()
     }
 
     fn sample_in(&self, i: usize, t: f64) -> Sample {
         let seg = &self.segments[i];
-        let local = if t >= self.total {
-            seg.duration
-        } else {
-            t - self.starts[i]
-        };
+        let local = self.local_time(i, t);
         let n = seg.joint_count();
         let mut s = Sample {
             t,

@@ -411,6 +411,18 @@ proptest! {
                 assert_close!(at.position[j], wj, eps_scale(wj.abs()) * 4.0, "waypoint {i} joint {j}");
             }
         }
+        // `position_at` is `sample_at`'s position bit for bit, at the samples, the joins,
+        // past both ends and at NaN.
+        let total = traj.total_duration();
+        let probes = s
+            .iter()
+            .map(|x| x.t)
+            .chain(traj.segment_starts().iter().copied())
+            .chain([-1.0, total, total * 2.0, f64::NAN]);
+        for t in probes {
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(bits(&traj.position_at(t)), bits(&traj.sample_at(t).position), "t {}", t);
+        }
         // Peaks over the whole trajectory bound every sample and every segment's peaks.
         let peaks = traj.peaks();
         prop_assert_eq!(peaks.len(), joints);
