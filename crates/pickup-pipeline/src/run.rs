@@ -184,7 +184,14 @@ pub fn geometry_problems(scenario: &Scenario) -> Vec<Diagnostic> {
         {
             out.push(scenario.diagnostic(
                 key,
-                format!("{} is not reachable: {}", fmt_point(scenario, p), e.source),
+                format!(
+                    "{} is not reachable: {}",
+                    fmt_point(scenario, p),
+                    crate::display::kin_error(
+                        &crate::display::Format::new(scenario.units),
+                        &e.source
+                    )
+                ),
             ));
         }
     }
