@@ -89,7 +89,8 @@ fn unreachable_goal_names_the_key() {
     assert!(r.stderr.contains("out of reach"), "{}", r.stderr);
     // The whole message speaks the file's units (cm, deg), not the kinematics' SI.
     assert!(
-        r.stderr.contains("target (90.000, 0.000, 0.000) cm (pitch 0.000 deg)")
+        r.stderr
+            .contains("target (90.000, 0.000, 0.000) cm (pitch 0.000 deg)")
             && r.stderr.contains("reachable [12.000, 54.000] cm"),
         "{}",
         r.stderr
