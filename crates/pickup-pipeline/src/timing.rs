@@ -510,17 +510,18 @@ fn time_segment(
 const VIA_COUPLING_TOLERANCE: f64 = 1e-9;
 
 /// Via velocities `v` at one waypoint made to keep every coupling, the `held` joints
-/// (a position range's) kept at rest. The heuristic's velocities are averages of slopes
+/// (a position range's) set at rest. The heuristic's velocities are averages of slopes
 /// between waypoints that keep the couplings, so they keep them too, except where the
 /// heuristic (a joint turning) or a range sets a joint at rest and the joints it is coupled
 /// with not. Those velocities are projected onto the couplings: the least change of the
-/// free joints' velocities (`project_onto_couplings`). A coupling the projection cannot keep
-/// (no free joint moves it) or that takes one of its joints past its velocity limit in
-/// `limits` (no duration would time a piece that starts there) has its joints held at rest
-/// too, and the rest is projected again; each such round holds at least one more joint, so
-/// at most `dof` rounds, and all coupled joints rest if any were left. With the
-/// accelerations at 0 and one duration per segment, every piece then keeps the couplings
-/// along its whole length: a quintic is linear in its boundary states.
+/// free joints' velocities (`quintic::project_onto_couplings` with the held joints'
+/// coefficients at 0). A coupling the projection cannot keep (no free joint moves it) or
+/// that takes one of its joints past its velocity limit in `limits` (no duration would
+/// time a piece that starts there) has its joints held at rest too, and the rest is
+/// projected again; each such round holds at least one more joint, so at most `dof`
+/// rounds, and all coupled joints rest if any were left. With the accelerations at 0 and
+/// one duration per segment, every piece then keeps the couplings along its whole length:
+/// a quintic is linear in its boundary states.
 fn keep_couplings(
     v: &mut [f64],
     held: &[bool],
@@ -545,7 +546,17 @@ fn keep_couplings(
                 *x = 0.0;
             }
         }
-        project_onto_couplings(v, &held, couplings);
+        // The couplings over the free joints: the held ones (at rest) do not move.
+        let free: Vec<quintic::LinearCoupling> = couplings
+            .iter()
+            .map(|c| quintic::LinearCoupling {
+                coefficients: (0..v.len())
+                    .map(|j| if held[j] { 0.0 } else { coefficient(c, j) })
+                    .collect(),
+                offset: 0.0,
+            })
+            .collect();
+        quintic::project_onto_couplings(v, &free);
         let mut changed = false;
         for c in couplings {
             let past = (0..v.len()).any(|j| {
@@ -570,68 +581,6 @@ fn keep_couplings(
                 *x = 0.0;
             }
         }
-    }
-}
-
-/// `v` moved, in the joints not `held`, by the least change (Euclidean) that zeroes every
-/// coupling's residual `Σ c_j v_j`: `v_F -= A_Fᵀ λ` with `(A_F A_Fᵀ) λ = A v`, the small
-/// system (one row per coupling) solved by Gaussian elimination with partial pivoting. A
-/// coupling that depends on the others, or has no free joint, gets no multiplier (its
-/// residual is left to the caller).
-fn project_onto_couplings(v: &mut [f64], held: &[bool], couplings: &[quintic::LinearCoupling]) {
-    let k = couplings.len();
-    if k == 0 {
-        return;
-    }
-    let a = |r: usize, j: usize| {
-        if held[j] {
-            0.0
-        } else {
-            couplings[r].coefficients.get(j).copied().unwrap_or(0.0)
-        }
-    };
-    let full = |r: usize, j: usize| couplings[r].coefficients.get(j).copied().unwrap_or(0.0);
-    let n = v.len();
-    let mut m: Vec<Vec<f64>> = (0..k)
-        .map(|r| {
-            (0..k)
-                .map(|q| (0..n).map(|j| a(r, j) * a(q, j)).sum())
-                .collect()
-        })
-        .collect();
-    let mut rhs: Vec<f64> = (0..k)
-        .map(|r| (0..n).map(|j| full(r, j) * v[j]).sum())
-        .collect();
-    let scale = (0..k).fold(0.0f64, |s, r| s.max(m[r][r]));
-    let mut pivot_of = vec![None; k];
-    let mut used = vec![false; k];
-    for col in 0..k {
-        let best = (0..k)
-            .filter(|&r| !used[r])
-            .max_by(|&x, &y| m[x][col].abs().total_cmp(&m[y][col].abs()));
-        let Some(p) = best.filter(|&p| m[p][col].abs() > 1e-12 * scale) else {
-            continue;
-        };
-        used[p] = true;
-        pivot_of[col] = Some(p);
-        for r in 0..k {
-            if r != p {
-                let f = m[r][col] / m[p][col];
-                if f != 0.0 {
-                    let pivot_row = m[p].clone();
-                    for (x, y) in m[r].iter_mut().zip(&pivot_row) {
-                        *x -= f * y;
-                    }
-                    rhs[r] -= f * rhs[p];
-                }
-            }
-        }
-    }
-    let lambda: Vec<f64> = (0..k)
-        .map(|col| pivot_of[col].map_or(0.0, |p| rhs[p] / m[p][col]))
-        .collect();
-    for (j, x) in v.iter_mut().enumerate() {
-        *x -= (0..k).map(|r| a(r, j) * lambda[r]).sum::<f64>();
     }
 }
 
@@ -700,11 +649,6 @@ pub fn time_path(
             let via = |durations: &[f64], held: &[Vec<bool>]| {
                 let mut v = quintic::via_point_velocities(joints, durations)?;
                 for (vk, hk) in v.iter_mut().zip(held) {
-                    for (x, &h) in vk.iter_mut().zip(hk) {
-                        if h {
-                            *x = 0.0;
-                        }
-                    }
                     keep_couplings(vk, hk, limits, couplings);
                 }
                 Ok::<_, TimingError>(v)

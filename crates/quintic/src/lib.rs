@@ -17,7 +17,7 @@ pub use polynomial::{
 pub use spline::{
     ConfigConstraint, LinearCoupling, MAX_COLLOCATION_POINTS, OptimalOptions,
     SMOOTH_COUPLING_TOLERANCE, SeedKind, SolveCounts, Spline, SplineOptions, SplineReport,
-    StopReason, optimal, smooth, smooth_coupled,
+    StopReason, optimal, project_onto_couplings, smooth, smooth_coupled,
 };
 pub use timing::{DurationSearch, MIN_GRID_RATIO, MIN_SEARCH_TOLERANCE, min_common_duration};
 pub use trajectory::{

@@ -132,7 +132,7 @@ mod subproblem;
 pub use free_knots::{
     ConfigConstraint, GRADIENT_STEP, LinearCoupling, MAX_BEND_ROUNDS, MAX_CERTIFY_RETRIES,
     MAX_CLEARANCE_SAMPLES, MAX_FREE_KNOTS, MAX_MINIMA_PER_PIECE, MAX_RESTORE_ROUNDS,
-    OptimalOptions, optimal,
+    OptimalOptions, optimal, project_onto_couplings,
 };
 
 use std::time::{Duration, Instant};

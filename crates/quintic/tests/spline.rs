@@ -713,3 +713,31 @@ proptest! {
         }
     }
 }
+
+/// `project_onto_couplings`: every coupling's homogeneous part vanishes after it, the change
+/// lies in the coefficient rows' span (the least change), and a joint no coupling names is
+/// left as it is; a dependent row changes nothing.
+#[test]
+fn projection_onto_couplings_is_the_least_change_that_keeps_them() {
+    let c = |a: Vec<f64>| LinearCoupling::new(a, 0.7).expect("coupling");
+    let couplings = [
+        c(vec![1.0, 1.0, 0.0, 0.0]),
+        c(vec![0.0, 1.0, 1.0, 0.0]),
+        c(vec![1.0, 2.0, 1.0, 0.0]),
+    ];
+    let before = [0.2, -0.1, 0.3, 0.9];
+    let mut x = before;
+    quintic::project_onto_couplings(&mut x, &couplings);
+    for k in &couplings {
+        let homogeneous: f64 = k.coefficients.iter().zip(&x).map(|(a, v)| a * v).sum();
+        assert!(homogeneous.abs() <= 1e-15, "{x:?}");
+    }
+    // The null space of the rows is spanned by (1, -1, 1, 0) and (0, 0, 0, 1): the change is
+    // orthogonal to both.
+    let change: Vec<f64> = x.iter().zip(&before).map(|(a, b)| a - b).collect();
+    assert!(
+        (change[0] - change[1] + change[2]).abs() <= 1e-15,
+        "{change:?}"
+    );
+    assert!(x[3].to_bits() == before[3].to_bits());
+}

@@ -183,6 +183,16 @@ impl LinearCoupling {
     }
 }
 
+/// `x` (one value per joint: velocities, accelerations or a position offset) moved by the
+/// least change (Euclidean) that makes every coupling's homogeneous part vanish,
+/// `Σ coefficients[j] x_j = 0`: its projection onto the null space of the coefficient rows
+/// (an orthonormal basis of their span by Gram-Schmidt; a row that depends on the ones
+/// before it adds nothing). A joint whose coefficient is 0 in every coupling is left as it
+/// is. [`crate::smooth_coupled`] and [`optimal`] project their seeds' knot states so.
+pub fn project_onto_couplings(x: &mut [f64], couplings: &[LinearCoupling]) {
+    NullSpace::new(couplings).project(x);
+}
+
 /// Options of [`optimal`]. `Default` gives the values documented per field.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OptimalOptions {
