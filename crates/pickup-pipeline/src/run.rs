@@ -186,11 +186,8 @@ pub fn geometry_problems(scenario: &Scenario) -> Vec<Diagnostic> {
                 key,
                 format!(
                     "{} is not reachable: {}",
-                    fmt_point(scenario, p),
-                    crate::display::kin_error(
-                        &crate::display::Format::new(scenario.units),
-                        &e.source
-                    )
+                    f.point(p),
+                    crate::display::kin_error(&f, &e.source)
                 ),
             ));
         }

@@ -19,7 +19,7 @@ fn problems(src: &str) -> Vec<Diagnostic> {
 fn an_angle_beyond_one_turn_is_an_error_at_its_key() {
     // Found by the long fuzz run (seed 3): a tool pitch of -1e308 deg planned a 4094-point
     // path for 59 s; its remainder modulo a turn is lost.
-    let base = include_str!("../../../../scenarios/paper/general-obstacle.toml");
+    let base = GENERAL;
     let src = base.replace(
         "tool = { pitch = 0, yaw = 0 }",
         "tool = { pitch = -1e308, yaw = 400 }",
@@ -651,7 +651,7 @@ fn the_tool_tilt_key_loads_in_file_units_and_is_bounded() {
 /// Angle rates speak the file's angle unit per second (`deg/s`, `rad/s^2`, ...).
 #[test]
 fn an_angle_rate_error_names_its_unit() {
-    let base = include_str!("../../../../scenarios/paper/general-obstacle.toml");
+    let base = GENERAL;
     for (key, unit) in [
         ("max_velocity", "deg/s"),
         ("max_acceleration", "deg/s^2"),

@@ -1139,8 +1139,8 @@ mod tests {
         let implied = implied_limits(&paper, &table1);
         assert_eq!(implied[4], [true, true, true]);
         assert!(implied[..4].iter().all(|o| *o == [false; 3]));
-        // A tighter acceleration on joint 5 is its own; a jerk limit on one side only
-        // implies nothing.
+        // A tighter acceleration on joint 5 is its own (and then implies joint 1's); without
+        // jerk limits no jerk is implied.
         let tight = limits(
             [2.09, 2.09, 2.09, 2.62, 2.62],
             [0.87, 0.87, 0.87, 1.31, 0.5],
