@@ -4,7 +4,7 @@
 //! `cargo run --release -p quintic --example spline_experiment2 [WAYPOINTS]` — with a number,
 //! times a synthetic path of that many waypoints instead (a deterministic sine sweep).
 //! Environment overrides of [`quintic::SplineOptions`]: `SPLINE_COLLOCATION`, `SPLINE_CUTS`,
-//! `SPLINE_RHO`, `SPLINE_MAX_ITER`, `SPLINE_TOL`, `SPLINE_STALL`, `SPLINE_WALL_S`
+//! `SPLINE_RHO`, `SPLINE_MAX_ITER`, `SPLINE_TOL`, `SPLINE_STALL`, `SPLINE_STALL_WINDOW`, `SPLINE_WALL_S`
 //! (wall-clock budget, s). `SPLINE_COUPLED=1` holds the tool vertical as the pipeline does
 //! on experiment 2 ([`quintic::smooth_coupled`] with `theta2 + theta3 + theta4` and
 //! `theta5 - theta1` constant). `SPLINE_ONLY=jerk` (or any other value: the variant without it) times one variant.
@@ -113,6 +113,12 @@ fn main() -> Result<(), quintic::QuinticError> {
             .and_then(|v| v.parse().ok())
         {
             opts.stall_tolerance = c;
+        }
+        if let Some(c) = std::env::var("SPLINE_STALL_WINDOW")
+            .ok()
+            .and_then(|v| v.parse().ok())
+        {
+            opts.stall_iterations = c;
         }
         if let Some(c) = std::env::var("SPLINE_WALL_S")
             .ok()

@@ -77,8 +77,9 @@
 //!    (halved up to `MAX_BACKTRACKS` times, each try one exact certificate, far cheaper
 //!    than a subproblem) and `ρ` shrinks with it; only when no fraction is accepted does
 //!    `ρ` shrink by `REJECT_FACTOR` for a new subproblem.
-//! 5. **Stop** when the predicted relative decrease falls below
-//!    [`SplineOptions::tolerance`], when the certified total decreased by less than
+//! 5. **Stop** when the first QP of a subproblem predicts a relative decrease below
+//!    [`SplineOptions::tolerance`] (its correction rounds skipped: the step is not taken),
+//!    when the certified total decreased by less than
 //!    [`SplineOptions::stall_tolerance`] over the last [`SplineOptions::stall_iterations`]
 //!    subproblems (the tail of a first-order method: on experiment 2 the last 18 of 33
 //!    subproblems gained 0.01 %), `ρ` below [`SplineOptions::min_trust_radius`], or at
@@ -207,8 +208,12 @@ pub struct SplineOptions {
     /// Correction rounds per subproblem (re-solves after adding cutting planes at the trial
     /// spline's violated peaks and shifting the rows by the linearisation error); default 4.
     pub max_cut_rounds: usize,
-    /// The optimisation stops when a subproblem predicts a relative decrease of the total
-    /// time below this (in [0, 1)); default 1e-7.
+    /// The optimisation stops when a subproblem's first QP predicts a relative decrease of
+    /// the total time below this (in [0, 1); its correction rounds are then skipped);
+    /// default 1e-3. Over the motion study's 64 fixed-knot plans, 1e-3 instead of 1e-7
+    /// costs 0.025 % of the summed totals (0.009 % with the jerk limit) and saves a third of
+    /// the QPs on experiment 2 (28 to 19); 2e-3 costs 0.2 % (docs/BENCHMARKS.md, session
+    /// 16).
     pub tolerance: f64,
     /// The optimisation stops when the certified total time decreased by less than this
     /// relative amount over the last [`SplineOptions::stall_iterations`] subproblems (in
@@ -231,7 +236,7 @@ impl Default for SplineOptions {
             initial_trust_radius: 0.25,
             min_trust_radius: 1e-6,
             max_cut_rounds: 4,
-            tolerance: 1e-7,
+            tolerance: 1e-3,
             stall_tolerance: 1e-4,
             stall_iterations: 2,
         }

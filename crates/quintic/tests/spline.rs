@@ -307,6 +307,32 @@ fn iteration_limit_still_returns_a_certified_spline() {
     assert!(s.report().iterations <= 3);
 }
 
+/// A subproblem whose first QP predicts less than the tolerance stops the programme before
+/// its correction rounds: with a tolerance no step can beat, exactly one QP is solved and
+/// the seed is the result.
+#[test]
+fn a_converged_subproblem_skips_its_correction_rounds() {
+    let points = experiment2();
+    let limits = table1(false);
+    let options = SplineOptions {
+        tolerance: 0.999,
+        ..SplineOptions::default()
+    };
+    let s = smooth(&points, &limits, &options).unwrap();
+    check(&s, &points, &limits);
+    assert_eq!(s.report().stop, StopReason::Converged);
+    assert_eq!(s.report().iterations, 1);
+    assert_eq!(s.report().accepted_steps, 0);
+    assert_eq!(s.counts().qp_solves, 1);
+    assert_eq!(
+        s.total_duration().to_bits(),
+        s.report().seed_total.to_bits()
+    );
+
+    // The default tolerance is what ends experiment 2's programme.
+    let default = smooth(&points, &limits, &SplineOptions::default()).unwrap();
+    assert_eq!(default.report().stop, StopReason::Converged);
+}
 #[test]
 fn repeated_waypoints_are_passed_at_the_same_instant() {
     let limits = table1(false)[..2].to_vec();

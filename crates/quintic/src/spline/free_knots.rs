@@ -223,6 +223,11 @@ pub struct OptimalOptions {
     /// Least relative gain of the total time for which knot insertion goes on (in
     /// [0, 1)); default 2e-3.
     pub knot_gain: f64,
+    /// A stage stops ([`StopReason::Converged`]) when a subproblem predicts a relative
+    /// decrease of the total time below this (in [0, 1)); default 1e-7. (The fixed-knot
+    /// seed, [`super::smooth`], stops on [`SplineOptions::tolerance`] instead: over the
+    /// motion study the free-knot stages lose 0.4-0.7 % of their totals at its 1e-3.)
+    pub tolerance: f64,
     /// A stage stops ([`StopReason::Stalled`]) when its total decreased by less than this
     /// relative amount over the last [`OptimalOptions::stall_iterations`] subproblems (in
     /// [0, 1); 0 never stops on a stall); default 1e-4.
@@ -268,6 +273,7 @@ impl Default for OptimalOptions {
             max_knots: 9,
             knots_per_stage: 2,
             knot_gain: 2e-3,
+            tolerance: 1e-7,
             stall_tolerance: 1e-4,
             stall_iterations: 6,
             stage_trust_radius: 0.01,
@@ -379,6 +385,12 @@ impl OptimalOptions {
                 "knot_gain",
                 self.knot_gain,
                 (0.0..1.0).contains(&self.knot_gain),
+                "in [0, 1)",
+            ),
+            (
+                "tolerance",
+                self.tolerance,
+                (0.0..1.0).contains(&self.tolerance),
                 "in [0, 1)",
             ),
             (
@@ -905,7 +917,10 @@ impl Run<'_, '_> {
         if m == 1 {
             return history;
         }
-        let opts = self.options.spline;
+        let opts = SplineOptions {
+            tolerance: self.options.tolerance,
+            ..self.options.spline
+        };
         let layout = subproblem::Layout {
             m,
             dof,

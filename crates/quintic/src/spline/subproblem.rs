@@ -435,6 +435,15 @@ pub(crate) fn solve_counted(
                     None => x.clone(),
                 };
                 if first.is_none() {
+                    // Converged: the caller stops on this prediction, so the correction
+                    // rounds would refine a step that is never taken.
+                    let predicted = layout.predicted_decrease(&it.h, &y);
+                    if predicted < options.tolerance {
+                        return Some(Step {
+                            candidates: vec![y],
+                            predicted,
+                        });
+                    }
                     first = Some(y.clone());
                 }
                 best = Some(y);
