@@ -788,6 +788,41 @@ fn stalled(history: &[f64], options: &SplineOptions) -> bool {
     before - last < options.stall_tolerance * before
 }
 
+/// The first of a subproblem's `candidates` that `try_step` accepts; else the first
+/// candidate (the subproblem's last solve) backtracked (shortened by [`BACKTRACK_FACTOR`] up to [`MAX_BACKTRACKS`] times:
+/// a fraction of a rejected step costs one certificate, a new subproblem a few QP solves).
+/// With the fraction of the step taken (1 for a whole candidate).
+pub(crate) fn first_accepted<T>(
+    candidates: &[Vec<f64>],
+    mut try_step: impl FnMut(&[f64]) -> Option<T>,
+) -> (Option<T>, f64) {
+    if let Some(next) = candidates.iter().find_map(|y| try_step(y)) {
+        return (Some(next), 1.0);
+    }
+    let Some(last) = candidates.first() else {
+        return (None, 1.0);
+    };
+    let mut fraction = 1.0;
+    for _ in 0..MAX_BACKTRACKS {
+        fraction *= BACKTRACK_FACTOR;
+        let y: Vec<f64> = last.iter().map(|v| v * fraction).collect();
+        if let Some(next) = try_step(&y) {
+            return (Some(next), fraction);
+        }
+    }
+    (None, fraction)
+}
+
+/// The trust radius after an accepted step: shrunk with a backtracked step's `fraction`,
+/// else [`next_trust_radius`] of its `ratio`.
+pub(crate) fn trust_radius_after(rho: f64, fraction: f64, ratio: f64) -> f64 {
+    if fraction < 1.0 {
+        rho * fraction
+    } else {
+        next_trust_radius(rho, ratio)
+    }
+}
+
 /// The trust radius after a step whose certified decrease was `ratio` times the predicted
 /// one.
 fn next_trust_radius(rho: f64, ratio: f64) -> f64 {
@@ -990,28 +1025,11 @@ fn smooth_within(
                 .certified(limits)
                 .filter(|next| next.total() < total)
         };
-        let mut accepted = step.candidates.iter().find_map(|y| try_step(y));
-        // Backtracking along the last candidate: a fraction of a rejected step costs one
-        // exact certificate, a new subproblem a few QP solves.
-        let mut fraction = 1.0;
-        if accepted.is_none() {
-            for _ in 0..MAX_BACKTRACKS {
-                fraction *= BACKTRACK_FACTOR;
-                let y: Vec<f64> = step.candidates[0].iter().map(|v| v * fraction).collect();
-                accepted = try_step(&y);
-                if accepted.is_some() {
-                    break;
-                }
-            }
-        }
+        let (accepted, fraction) = first_accepted(&step.candidates, try_step);
         match accepted {
             Some(next) => {
                 let actual = (total - next.total()) / total;
-                rho = if fraction < 1.0 {
-                    rho * fraction
-                } else {
-                    next_trust_radius(rho, actual / step.predicted)
-                };
+                rho = trust_radius_after(rho, fraction, actual / step.predicted);
                 current = next;
                 accepted_steps += 1;
             }

@@ -325,11 +325,13 @@ fn a_stalled_stage_stops_early_within_one_percent_of_the_patient_run() {
 fn a_collapsed_stage_hands_over_to_more_knots_within_one_percent() {
     let points = waypoints();
     let lim = limits(2);
-    // With the stage rule at `stage_trust_radius`, at most `max_knots` interior knots.
+    // With the stage rule at `stage_trust_radius`, at most `max_knots` interior knots; the
+    // stall rule off in every run, so that the stage rule alone ends a crawling stage.
     let run = |stage_trust_radius: f64, max_knots: usize| {
         let options = OptimalOptions {
             stage_trust_radius,
             max_knots,
+            stall_tolerance: 0.0,
             ..with_margin()
         };
         certified_optimal(&points, &lim, &DISC, &[], &options)

@@ -232,7 +232,10 @@ pub struct OptimalOptions {
     /// relative amount over the last [`OptimalOptions::stall_iterations`] subproblems (in
     /// [0, 1); 0 never stops on a stall); default 1e-4.
     pub stall_tolerance: f64,
-    /// The window of [`OptimalOptions::stall_tolerance`], in subproblems (>= 1); default 6.
+    /// The window of [`OptimalOptions::stall_tolerance`], in subproblems (>= 1); default 3.
+    /// Over the motion study's `optimal` plans (session 16, clarabel asked for 1e-5 in the
+    /// free-knot QPs), 3 instead of 6 takes 7 % fewer QPs for summed totals within 0.03 %
+    /// (docs/BENCHMARKS.md, session 16).
     pub stall_iterations: usize,
     /// A stage that knot insertion can still follow (at most
     /// [`OptimalOptions::max_knots`] `- knots_per_stage` interior knots) stops when its trust
@@ -275,7 +278,7 @@ impl Default for OptimalOptions {
             knot_gain: 2e-3,
             tolerance: 1e-7,
             stall_tolerance: 1e-4,
-            stall_iterations: 6,
+            stall_iterations: 3,
             stage_trust_radius: 0.01,
             max_total_iterations: 600,
             max_wall_time: None,
@@ -1008,23 +1011,25 @@ impl Run<'_, '_> {
                 break;
             }
             let before = current.total();
-            let mut accepted = None;
-            for y in &step.candidates {
+            let try_step = |y: &[f64]| {
                 let trial = subproblem::apply(&current, y, self.limits, &layout, Some(&free));
                 if trial
                     .certified(self.limits)
                     .is_some_and(|t| t.total() < before)
-                    && let Some(next) = self.sampled_with_minima(&trial)
                 {
-                    accepted = Some(next);
-                    break;
+                    self.sampled_with_minima(&trial)
+                } else {
+                    None
                 }
-            }
+            };
+            // Backtracked like a fixed-knot step: over the motion study this takes 0.36 %
+            // off the summed totals (docs/BENCHMARKS.md, session 16).
+            let (accepted, fraction) = super::first_accepted(&step.candidates, try_step);
             match accepted {
                 Some((next, next_minima)) => {
                     minima = next_minima;
                     let ratio = (before - next.total()) / before / step.predicted;
-                    rho = super::next_trust_radius(rho, ratio);
+                    rho = super::trust_radius_after(rho, fraction, ratio);
                     current = next;
                     history.push(current.clone());
                     self.report.accepted_steps += 1;

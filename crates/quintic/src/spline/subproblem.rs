@@ -74,8 +74,12 @@ const SOLVER_TOLERANCE: f64 = 3e-3;
 /// one), so two.
 const EQUILIBRATION_ROUNDS: u32 = 2;
 
-/// Relative accuracy asked of clarabel for free knots (the clearance rows).
-const FREE_SOLVER_TOLERANCE: f64 = 1e-7;
+/// Relative accuracy asked of clarabel for free knots (the clearance rows). Measured over
+/// the motion study's `optimal` plans (session 16, before the backtracked steps): 1e-7
+/// 465 k interior-point iterations, 1e-5 387 k, 1e-4 318 k, 1e-3 268 k; the summed totals
+/// -0.02 %, +0.09 % and +0.32 % against 1e-7, and at 1e-4 experiment 2 ends at 2.3210 s
+/// instead of 2.2443 s (a different local optimum; 2.2759 s at 1e-5).
+const FREE_SOLVER_TOLERANCE: f64 = 1e-5;
 
 /// Correction rounds of a fixed-knot subproblem stop once the uniform time scale that
 /// certifies the trial step is at most `1 + CORRECTION_ENOUGH × predicted decrease`.
