@@ -78,8 +78,8 @@
 //!    than a subproblem) and `ρ` shrinks with it; only when no fraction is accepted does
 //!    `ρ` shrink by `REJECT_FACTOR` for a new subproblem.
 //! 5. **Stop** when the first QP of a subproblem predicts a relative decrease below
-//!    [`SplineOptions::tolerance`] (its correction rounds skipped: the step is not taken),
-//!    when the certified total decreased by less than
+//!    [`SplineOptions::tolerance`] from inside the trust region (its correction rounds
+//!    skipped: the step is not taken), when the certified total decreased by less than
 //!    [`SplineOptions::stall_tolerance`] over the last [`SplineOptions::stall_iterations`]
 //!    subproblems (the tail of a first-order method: on experiment 2 the last 18 of 33
 //!    subproblems gained 0.01 %), `ρ` below [`SplineOptions::min_trust_radius`], or at
@@ -209,11 +209,15 @@ pub struct SplineOptions {
     /// spline's violated peaks and shifting the rows by the linearisation error); default 4.
     pub max_cut_rounds: usize,
     /// The optimisation stops when a subproblem's first QP predicts a relative decrease of
-    /// the total time below this (in [0, 1); its correction rounds are then skipped);
-    /// default 1e-3. Over the motion study's 64 fixed-knot plans, 1e-3 instead of 1e-7
-    /// costs 0.025 % of the summed totals (0.009 % with the jerk limit) and saves a third of
-    /// the QPs on experiment 2 (28 to 19); 2e-3 costs 0.2 % (docs/BENCHMARKS.md, session
-    /// 16).
+    /// the total time below this and its step lies inside the trust region, every `|y|`
+    /// below 0.9 of the radius (in [0, 1); its correction rounds are then skipped): a step
+    /// at the edge can predict little because the radius is small. Default 1e-3. Over the
+    /// motion study's 124 fixed-knot plans (`motion_study 60`) 1e-3 instead of 1e-7 costs
+    /// 0.003 % of the summed totals (0.010 % with the jerk limit) and saves a third of the
+    /// QPs on experiment 2 (28 to 19); without the inside-the-region condition it cost
+    /// 0.19 %, and 2e-3 without it 0.2 % on 32 scenes (docs/BENCHMARKS.md, session 16).
+    /// The prediction is only as accurate as the QP: clarabel closes its duality gap to
+    /// 3e-3 relative.
     pub tolerance: f64,
     /// The optimisation stops when the certified total time decreased by less than this
     /// relative amount over the last [`SplineOptions::stall_iterations`] subproblems (in
@@ -323,7 +327,9 @@ pub enum SeedKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum StopReason {
-    /// A subproblem predicted a relative decrease below [`SplineOptions::tolerance`].
+    /// A subproblem's first QP predicted a relative decrease below
+    /// [`SplineOptions::tolerance`] ([`crate::OptimalOptions::stage_tolerance`] in a
+    /// free-knot stage) with its step inside the trust region.
     Converged,
     /// The certified total decreased by less than [`SplineOptions::stall_tolerance`] over
     /// the last [`SplineOptions::stall_iterations`] subproblems.
@@ -789,8 +795,9 @@ fn stalled(history: &[f64], options: &SplineOptions) -> bool {
 }
 
 /// The first of a subproblem's `candidates` that `try_step` accepts; else the first
-/// candidate (the subproblem's last solve) backtracked (shortened by [`BACKTRACK_FACTOR`] up to [`MAX_BACKTRACKS`] times:
-/// a fraction of a rejected step costs one certificate, a new subproblem a few QP solves).
+/// candidate (the subproblem's last solve) backtracked: shortened by [`BACKTRACK_FACTOR`]
+/// up to [`MAX_BACKTRACKS`] times (a fraction of a rejected step costs one certificate, a
+/// new subproblem a few QP solves).
 /// With the fraction of the step taken (1 for a whole candidate).
 pub(crate) fn first_accepted<T>(
     candidates: &[Vec<f64>],
@@ -1015,7 +1022,7 @@ fn smooth_within(
             rho *= REJECT_FACTOR;
             continue;
         };
-        if step.predicted < options.tolerance {
+        if step.converged {
             stop = StopReason::Converged;
             break;
         }

@@ -307,32 +307,46 @@ fn iteration_limit_still_returns_a_certified_spline() {
     assert!(s.report().iterations <= 3);
 }
 
-/// A subproblem whose first QP predicts less than the tolerance stops the programme before
-/// its correction rounds: with a tolerance no step can beat, exactly one QP is solved and
-/// the seed is the result.
+/// A subproblem whose first QP predicts less than the tolerance, its step inside the trust
+/// region, stops the programme before its correction rounds: experiment 2 with the tool
+/// held (as the pipeline runs it) converges, and
+/// the same run cut one subproblem short (deterministic: the same subproblems before it)
+/// solved exactly one QP fewer and ends at the same spline.
 #[test]
 fn a_converged_subproblem_skips_its_correction_rounds() {
     let points = experiment2();
     let limits = table1(false);
-    let options = SplineOptions {
-        tolerance: 0.999,
-        ..SplineOptions::default()
-    };
-    let s = smooth(&points, &limits, &options).unwrap();
-    check(&s, &points, &limits);
-    assert_eq!(s.report().stop, StopReason::Converged);
-    assert_eq!(s.report().iterations, 1);
-    assert_eq!(s.report().accepted_steps, 0);
-    assert_eq!(s.counts().qp_solves, 1);
+    let couplings = tool_couplings(&points[0]);
+    let converged =
+        smooth_coupled(&points, &limits, &couplings, &SplineOptions::default()).unwrap();
+    check(&converged, &points, &limits);
+    assert_eq!(converged.report().stop, StopReason::Converged);
+    let iterations = converged.report().iterations;
+    assert!(iterations > 1, "{:?}", converged.report());
+    let short = smooth_coupled(
+        &points,
+        &limits,
+        &couplings,
+        &SplineOptions {
+            max_iterations: iterations - 1,
+            ..SplineOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(short.report().stop, StopReason::IterationLimit);
     assert_eq!(
-        s.total_duration().to_bits(),
-        s.report().seed_total.to_bits()
+        converged.counts().qp_solves,
+        short.counts().qp_solves + 1,
+        "{:?} / {:?}",
+        converged.counts(),
+        short.counts()
     );
-
-    // The default tolerance is what ends experiment 2's programme.
-    let default = smooth(&points, &limits, &SplineOptions::default()).unwrap();
-    assert_eq!(default.report().stop, StopReason::Converged);
+    assert_eq!(
+        converged.total_duration().to_bits(),
+        short.total_duration().to_bits()
+    );
 }
+
 #[test]
 fn repeated_waypoints_are_passed_at_the_same_instant() {
     let limits = table1(false)[..2].to_vec();

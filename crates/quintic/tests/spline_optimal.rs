@@ -390,6 +390,20 @@ fn stall_options_out_of_range_are_typed_errors() {
             },
             "stall_tolerance",
         ),
+        (
+            OptimalOptions {
+                stage_tolerance: 1.0,
+                ..OptimalOptions::default()
+            },
+            "stage_tolerance",
+        ),
+        (
+            OptimalOptions {
+                stage_tolerance: -1e-9,
+                ..OptimalOptions::default()
+            },
+            "stage_tolerance",
+        ),
     ] {
         let err =
             quintic::optimal(&waypoints(), &limits(2), &DISC, &[], &options, &mut yes).unwrap_err();

@@ -73,7 +73,9 @@
 //! [`OptimalOptions::knots_per_stage`] longest pieces at their middles (exactly: a quintic
 //! split at an interior time is the two quintics of its states there) and runs again. The
 //! result is the fastest certified motion seen (the last stage's too, when it gained less
-//! than `knot_gain`), so never slower than any seed. A stage stops when its total gained
+//! than `knot_gain`), so never slower than any seed. A stage stops when a subproblem
+//! predicts less than [`OptimalOptions::stage_tolerance`] from inside its trust region,
+//! when its total gained
 //! less than [`OptimalOptions::stall_tolerance`] over the last
 //! [`OptimalOptions::stall_iterations`] subproblems (on experiment 2 the 3-knot stage
 //! otherwise crawls 130 subproblems at a relative 1e-6 each), and a stage that more knots
@@ -196,9 +198,10 @@ pub fn project_onto_couplings(x: &mut [f64], couplings: &[LinearCoupling]) {
 /// Options of [`optimal`]. `Default` gives the values documented per field.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OptimalOptions {
-    /// The options of each stage's programme (see [`SplineOptions`]); its
-    /// `max_iterations` bounds one stage, its `max_wall_time` is not used (see
-    /// [`OptimalOptions::max_wall_time`]).
+    /// The options of each stage's programme (see [`SplineOptions`]) and of the fixed-knot
+    /// seed ([`super::smooth`]); its `max_iterations` bounds one stage, its `max_wall_time`
+    /// is not used (see [`OptimalOptions::max_wall_time`]), and its `tolerance` stops only
+    /// the fixed-knot seed (the stages stop on [`OptimalOptions::stage_tolerance`]).
     pub spline: SplineOptions,
     /// Interior phases per piece where the clearance is linearised (>= 1); default 8.
     pub clearance_phases: usize,
@@ -223,11 +226,12 @@ pub struct OptimalOptions {
     /// Least relative gain of the total time for which knot insertion goes on (in
     /// [0, 1)); default 2e-3.
     pub knot_gain: f64,
-    /// A stage stops ([`StopReason::Converged`]) when a subproblem predicts a relative
-    /// decrease of the total time below this (in [0, 1)); default 1e-7. (The fixed-knot
-    /// seed, [`super::smooth`], stops on [`SplineOptions::tolerance`] instead: over the
-    /// motion study the free-knot stages lose 0.4-0.7 % of their totals at its 1e-3.)
-    pub tolerance: f64,
+    /// A stage stops ([`StopReason::Converged`]) when a subproblem's first QP predicts a
+    /// relative decrease of the total time below this, its step inside the trust region (in
+    /// [0, 1)); default 1e-7. It takes the place of [`SplineOptions::tolerance`] in the
+    /// stages; the fixed-knot seed, [`super::smooth`], stops on the latter (over the motion
+    /// study the free-knot stages lost 0.4-0.7 % of their totals at its 1e-3).
+    pub stage_tolerance: f64,
     /// A stage stops ([`StopReason::Stalled`]) when its total decreased by less than this
     /// relative amount over the last [`OptimalOptions::stall_iterations`] subproblems (in
     /// [0, 1); 0 never stops on a stall); default 1e-4.
@@ -276,7 +280,7 @@ impl Default for OptimalOptions {
             max_knots: 9,
             knots_per_stage: 2,
             knot_gain: 2e-3,
-            tolerance: 1e-7,
+            stage_tolerance: 1e-7,
             stall_tolerance: 1e-4,
             stall_iterations: 3,
             stage_trust_radius: 0.01,
@@ -391,9 +395,9 @@ impl OptimalOptions {
                 "in [0, 1)",
             ),
             (
-                "tolerance",
-                self.tolerance,
-                (0.0..1.0).contains(&self.tolerance),
+                "stage_tolerance",
+                self.stage_tolerance,
+                (0.0..1.0).contains(&self.stage_tolerance),
                 "in [0, 1)",
             ),
             (
@@ -731,7 +735,11 @@ impl Run<'_, '_> {
     /// [`Run::sampled`] with the local minima of the candidate's sampled clearance
     /// ([`minima_of`]), for the next subproblem.
     fn sampled_with_minima(&self, it: &Iterate) -> Option<(Iterate, Vec<Vec<f64>>)> {
-        let next = it.certified(self.limits)?;
+        self.clear_with_minima(it.certified(self.limits)?)
+    }
+
+    /// [`Run::sampled_with_minima`] of a `next` already time-scaled and certified.
+    fn clear_with_minima(&self, next: Iterate) -> Option<(Iterate, Vec<Vec<f64>>)> {
         let values = profile(&next, self.constraint, self.options.check_samples).ok()?;
         let c = values
             .iter()
@@ -921,7 +929,7 @@ impl Run<'_, '_> {
             return history;
         }
         let opts = SplineOptions {
-            tolerance: self.options.tolerance,
+            tolerance: self.options.stage_tolerance,
             ..self.options.spline
         };
         let layout = subproblem::Layout {
@@ -1006,21 +1014,17 @@ impl Run<'_, '_> {
                 totals.push(current.total());
                 continue;
             };
-            if step.predicted < opts.tolerance {
+            if step.converged {
                 self.report.stop = StopReason::Converged;
                 break;
             }
             let before = current.total();
             let try_step = |y: &[f64]| {
                 let trial = subproblem::apply(&current, y, self.limits, &layout, Some(&free));
-                if trial
+                let next = trial
                     .certified(self.limits)
-                    .is_some_and(|t| t.total() < before)
-                {
-                    self.sampled_with_minima(&trial)
-                } else {
-                    None
-                }
+                    .filter(|t| t.total() < before)?;
+                self.clear_with_minima(next)
             };
             // Backtracked like a fixed-knot step: over the motion study this takes 0.36 %
             // off the summed totals (docs/BENCHMARKS.md, session 16).

@@ -186,7 +186,19 @@ pub(crate) struct Step {
     /// Relative decrease of the total time predicted by the uncorrected subproblem,
     /// `-Σ h_i u_i / T` (>= 0 up to solver accuracy: `y = 0` is feasible).
     pub predicted: f64,
+    /// The programme has converged: the uncorrected step predicts less than
+    /// [`SplineOptions::tolerance`] and lies inside the trust region (every `|y|` below
+    /// [`BOX_INTERIOR`] times the radius), so it is the linearised problem's own optimum,
+    /// not one the radius holds back. (The correction rounds are then skipped.)
+    pub converged: bool,
 }
+
+/// A step whose every `|y|` is below this fraction of the trust radius lies inside the
+/// trust region. Where a step lies at its edge, a small prediction can mean a small
+/// radius rather than an optimum: on a dense 54-waypoint path of the motion study (arm
+/// seed 33) the prediction fell below 1e-3 at a radius of 0.125 with the step at 0.966 of
+/// it, and stopping there left `smooth` 2.4 % slower.
+const BOX_INTERIOR: f64 = 0.9;
 
 /// Builds and solves the subproblem at `it` with trust radius `rho`. `None` when the solver
 /// does not report a solution (numerical trouble, iteration or time limit).
@@ -442,10 +454,12 @@ pub(crate) fn solve_counted(
                     // Converged: the caller stops on this prediction, so the correction
                     // rounds would refine a step that is never taken.
                     let predicted = layout.predicted_decrease(&it.h, &y);
-                    if predicted < options.tolerance {
+                    let inside = y.iter().all(|v| v.abs() < BOX_INTERIOR * rho);
+                    if predicted < options.tolerance && inside {
                         return Some(Step {
                             candidates: vec![y],
                             predicted,
+                            converged: true,
                         });
                     }
                     first = Some(y.clone());
@@ -551,6 +565,7 @@ pub(crate) fn solve_counted(
     Some(Step {
         candidates,
         predicted,
+        converged: false,
     })
 }
 
