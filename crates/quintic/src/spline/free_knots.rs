@@ -729,16 +729,13 @@ impl Run<'_, '_> {
     /// Time-scales `it` to its limits and keeps it when its sampled clearance clears the
     /// margin (provisional: not certified by the caller yet).
     fn sampled(&self, it: &Iterate) -> Option<Iterate> {
-        self.sampled_with_minima(it).map(|(next, _)| next)
-    }
-
-    /// [`Run::sampled`] with the local minima of the candidate's sampled clearance
-    /// ([`minima_of`]), for the next subproblem.
-    fn sampled_with_minima(&self, it: &Iterate) -> Option<(Iterate, Vec<Vec<f64>>)> {
         self.clear_with_minima(it.certified(self.limits)?)
+            .map(|(next, _)| next)
     }
 
-    /// [`Run::sampled_with_minima`] of a `next` already time-scaled and certified.
+    /// `next` (already time-scaled and certified) when its sampled clearance clears the
+    /// margin, with the local minima of that clearance ([`minima_of`]) for the next
+    /// subproblem.
     fn clear_with_minima(&self, next: Iterate) -> Option<(Iterate, Vec<Vec<f64>>)> {
         let values = profile(&next, self.constraint, self.options.check_samples).ok()?;
         let c = values
