@@ -17,6 +17,11 @@ pub const LIMIT_SLACK: f64 = 1e-9;
 const VIA_CONVERGENCE: f64 = 1e-9;
 /// Most rounds of the via-point iteration (velocities depend on durations and back).
 const VIA_MAX_ROUNDS: usize = 50;
+/// The via-point iteration stops after this many rounds without a faster motion than its
+/// fastest so far. Over the motion study's 64 `via` plans (`motion_study 30`), 20 gives the
+/// same summed totals as no such stop to within 0.03 % in 3-7 % less time; 10 loses 0.1 %
+/// (docs/BENCHMARKS.md, session 17).
+const VIA_PATIENCE: usize = 20;
 /// Most grid values [`SegmentOracle::feasible_between`] checks between its two durations
 /// (the paper's 9-bit grid has 512 in all; a 30-bit one would otherwise take up to 10⁹
 /// oracle calls per segment).
@@ -589,8 +594,10 @@ fn keep_couplings(
 /// Rest-to-rest motion (the paper): each joint-segment pair independently, the segment as
 /// long as its slowest joint. Via-point motion (beyond the paper): boundary velocities from
 /// the classic via-point heuristic depend on the durations, so exact common durations and
-/// velocities are iterated to a fixed point (bounded rounds); then the configured method
-/// times every segment for the last velocities, judging all joints together. With position
+/// velocities are iterated toward a fixed point (bounded rounds; the iteration often
+/// cycles instead, and the velocities of its round with the fastest exact timing are kept);
+/// then the configured method times every segment for those velocities, judging all joints
+/// together. With position
 /// ranges in `limits`, a via piece that leaves one has its joint's velocities held at rest
 /// and the path is timed again (bounded rounds, `hold_past_ranges`). `smooth` and `via`
 /// motion keep `couplings` between the joints along the whole motion
@@ -657,28 +664,54 @@ pub fn time_path(
                 .iter()
                 .map(|s| s.duration)
                 .collect();
-            // Exact durations and the heuristic's velocities iterated to a fixed point, the
-            // `held` velocities at 0.
-            let fixed_point = |held: &[Vec<bool>]| {
-                let mut durations = initial.clone();
-                let mut velocities = via(&durations, held)?;
-                for _ in 0..VIA_MAX_ROUNDS {
-                    let next: Vec<f64> = time_all(&exact, &velocities)?
+            let exact_durations = |velocities: &[Vec<f64>]| {
+                Ok::<_, TimingError>(
+                    time_all(&exact, velocities)?
                         .iter()
                         .map(|s| s.duration)
-                        .collect();
-                    let change = next
-                        .iter()
-                        .zip(&durations)
-                        .map(|(a, b)| ((a - b) / b).abs())
-                        .fold(0.0, f64::max);
-                    durations = next;
-                    velocities = via(&durations, held)?;
-                    if change < VIA_CONVERGENCE {
+                        .collect::<Vec<f64>>(),
+                )
+            };
+            let change = |next: &[f64], before: &[f64]| {
+                next.iter()
+                    .zip(before)
+                    .map(|(a, b)| ((a - b) / b).abs())
+                    .fold(0.0, f64::max)
+            };
+            // Exact durations and the heuristic's velocities iterated toward a fixed point,
+            // the `held` velocities at 0. The iteration need not converge: on most of the
+            // motion study's paths it cycles (the total falls for some rounds, jumps up,
+            // falls again), and its last round can be far slower than its best (7.93 s
+            // against 4.49 s on one). So the velocities whose exact timing is the fastest
+            // are kept, with those durations, and the iteration stops once
+            // `VIA_PATIENCE` rounds brought none faster.
+            let fixed_point = |held: &[Vec<bool>]| {
+                let mut velocities = via(&initial, held)?;
+                let mut durations = exact_durations(&velocities)?;
+                let mut moved = change(&durations, &initial);
+                let mut best = (
+                    durations.iter().sum::<f64>(),
+                    durations.clone(),
+                    velocities.clone(),
+                );
+                let mut stale = 0;
+                for _ in 0..VIA_MAX_ROUNDS {
+                    if moved < VIA_CONVERGENCE || stale >= VIA_PATIENCE {
                         break;
                     }
+                    velocities = via(&durations, held)?;
+                    let next = exact_durations(&velocities)?;
+                    moved = change(&next, &durations);
+                    durations = next;
+                    let total: f64 = durations.iter().sum();
+                    if total < best.0 {
+                        best = (total, durations.clone(), velocities.clone());
+                        stale = 0;
+                    } else {
+                        stale += 1;
+                    }
                 }
-                Ok::<_, TimingError>((durations, velocities))
+                Ok::<_, TimingError>((best.1, best.2))
             };
             // With position ranges, the pieces that leave one have their velocities held at
             // rest, first for the exact durations (the configured method, the GA, runs once
@@ -1378,6 +1411,79 @@ mod tests {
         }
         // The premise: without the holds, a good share of these motions leave a range.
         assert!(left_without_holds >= 40, "{left_without_holds} of 200");
+    }
+
+    #[test]
+    fn a_via_motion_is_never_slower_than_the_rounds_of_its_iteration() {
+        let (spec, mut unit) = exact_via(17);
+        let mut last_slower = 0;
+        for case in 0..80 {
+            let dof = 1 + (case % 3);
+            let n = 6 + (case % 20);
+            // Planner-like paths: each joint from one end to the other in uneven steps.
+            let ends: Vec<[f64; 2]> = (0..dof)
+                .map(|_| [2.0 * unit() - 1.0, 2.0 * unit() - 1.0])
+                .collect();
+            let joints: Vec<Vec<f64>> = (0..n)
+                .map(|k| {
+                    let s = k as f64 / (n - 1) as f64;
+                    ends.iter()
+                        .map(|[a, b]| {
+                            let wobble = if k == 0 || k == n - 1 {
+                                0.0
+                            } else {
+                                0.1 * (unit() - 0.5)
+                            };
+                            a + (b - a) * s + wobble
+                        })
+                        .collect()
+                })
+                .collect();
+            let limits: Vec<Limits> = (0..dof)
+                .map(|_| Limits::new(0.5 + 2.0 * unit(), 0.5 + 2.0 * unit()).expect("limits"))
+                .collect();
+            let timed = time_path(&spec, &joints, &limits, &[]).expect("timed");
+            let total: f64 = timed.segments.iter().map(|s| s.duration).sum();
+            // The iteration's rounds, recomputed here: the exact durations of the
+            // heuristic's velocities for the durations of the round before (the first for
+            // the rest-to-rest durations), without the kept best and the early stops.
+            let exact = |v: &[Vec<f64>]| -> Vec<f64> {
+                (0..n - 1)
+                    .map(|i| {
+                        let states = |k: usize| -> Vec<State> {
+                            (0..dof)
+                                .map(|j| State::new(joints[k][j], v[k][j], 0.0))
+                                .collect()
+                        };
+                        time_segment(&spec, i, &states(i), &states(i + 1), &limits)
+                            .expect("segment")
+                            .duration
+                    })
+                    .collect()
+            };
+            let mut durations = exact(&vec![vec![0.0; dof]; n]);
+            let mut totals = Vec::new();
+            for _ in 0..=VIA_MAX_ROUNDS {
+                let v = quintic::via_point_velocities(&joints, &durations).expect("via");
+                durations = exact(&v);
+                totals.push(durations.iter().sum::<f64>());
+            }
+            // Never slower than any round before the patience can stop it (the plain
+            // heuristic, the first, among them).
+            for (k, &t) in totals.iter().enumerate().take(VIA_PATIENCE + 1) {
+                assert!(
+                    total <= t * (1.0 + 1e-9),
+                    "case {case} round {k}: {total} > {t}"
+                );
+            }
+            // The last round is what the iteration without the kept best returned.
+            if totals[VIA_MAX_ROUNDS] > total * 1.01 {
+                last_slower += 1;
+            }
+        }
+        // The premise: on a good share of these paths the iteration cycles and its last
+        // round is more than 1 % slower than its best.
+        assert!(last_slower >= 20, "{last_slower} of 80");
     }
 
     #[test]
