@@ -8,6 +8,7 @@
 
 use cosine_ga::{DurationOracle, GaConfig, Verdict};
 use quintic::{DurationSearch, Limits, Quintic, State};
+use rayon::prelude::*;
 
 use crate::scenario::{Motion, TimingMethod, TimingSpec};
 
@@ -377,6 +378,59 @@ fn exact_common(oracles: &[JointOracle]) -> Result<f64, TimingError> {
     )?)
 }
 
+/// One oracle per joint of a segment from `from` to `to`.
+fn joint_oracles(from: &[State], to: &[State], limits: &[Limits]) -> Vec<JointOracle> {
+    from.iter()
+        .zip(to)
+        .zip(limits)
+        .map(|((a, b), l)| JointOracle {
+            from: *a,
+            to: *b,
+            limits: *l,
+        })
+        .collect()
+}
+
+/// `duration`, the exact common duration of segment `index`, when a trajectory piece may
+/// last that long: no method can time the segment longer (extreme limits).
+fn bounded(index: usize, duration: f64) -> Result<f64, TimingError> {
+    if duration > quintic::MAX_DURATION {
+        return Err(TimingError::TooLong {
+            segment: index + 1,
+            duration,
+            max: quintic::MAX_DURATION,
+        });
+    }
+    Ok(duration)
+}
+
+/// The exact common duration of segment `index` alone, with [`time_segment`]'s checks
+/// for `timing.method = "exact"`: what each round of the via iteration needs (the
+/// per-joint times and the configured method wait for its velocities).
+fn exact_segment_duration(
+    index: usize,
+    from: &[State],
+    to: &[State],
+    limits: &[Limits],
+) -> Result<f64, TimingError> {
+    let duration = bounded(index, exact_common(&joint_oracles(from, to, limits))?)?;
+    if duration.is_nan() || duration <= 0.0 {
+        return Err(TimingError::ZeroSegment { segment: index + 1 });
+    }
+    Ok(duration)
+}
+
+/// `time(i)` of every segment `i < segments`, in parallel (rayon): the segments of a
+/// path are timed independently (each GA from its own seed), and the first error is the
+/// lowest segment's, so the result is the same for any number of threads.
+fn per_segment<T: Send>(
+    segments: usize,
+    time: impl Fn(usize) -> Result<T, TimingError> + Sync + Send,
+) -> Result<Vec<T>, TimingError> {
+    let results: Vec<Result<T, TimingError>> = (0..segments).into_par_iter().map(time).collect();
+    results.into_iter().collect()
+}
+
 /// Runs the configured GA on `oracle` (and refines its result when asked).
 fn run_ga(
     spec: &TimingSpec,
@@ -423,29 +477,12 @@ fn time_segment(
     to: &[State],
     limits: &[Limits],
 ) -> Result<SegmentTiming, TimingError> {
-    let oracles: Vec<JointOracle> = from
-        .iter()
-        .zip(to)
-        .zip(limits)
-        .map(|((a, b), l)| JointOracle {
-            from: *a,
-            to: *b,
-            limits: *l,
-        })
-        .collect();
+    let oracles = joint_oracles(from, to, limits);
     let exact_joint_times = oracles
         .iter()
         .map(|o| exact_common(std::slice::from_ref(o)))
         .collect::<Result<Vec<_>, _>>()?;
-    let exact_duration = exact_common(&oracles)?;
-    // No method can time a segment longer than a trajectory piece may last (extreme limits).
-    if exact_duration > quintic::MAX_DURATION {
-        return Err(TimingError::TooLong {
-            segment: index + 1,
-            duration: exact_duration,
-            max: quintic::MAX_DURATION,
-        });
-    }
+    let exact_duration = bounded(index, exact_common(&oracles)?)?;
     let rest = oracles.iter().all(|o| at_rest(&o.from) && at_rest(&o.to));
     let mut ga = Vec::new();
     let mut ga_missed = false;
@@ -622,18 +659,17 @@ pub fn time_path(
             .map(|(&p, &v)| State::new(p, v, 0.0))
             .collect()
     };
+    let segments = joints.len().saturating_sub(1);
     let time_all = |spec: &TimingSpec, velocities: &[Vec<f64>]| {
-        (0..joints.len().saturating_sub(1))
-            .map(|i| {
-                time_segment(
-                    spec,
-                    i,
-                    &states(velocities, i),
-                    &states(velocities, i + 1),
-                    limits,
-                )
-            })
-            .collect::<Result<Vec<_>, _>>()
+        per_segment(segments, |i| {
+            time_segment(
+                spec,
+                i,
+                &states(velocities, i),
+                &states(velocities, i + 1),
+                limits,
+            )
+        })
     };
     let zero_velocities = vec![vec![0.0; dof]; joints.len()];
     match spec.motion {
@@ -648,10 +684,6 @@ pub fn time_path(
         // Without the arm there is no constraint to move the knots under: `optimal_path`.
         motion @ Motion::Optimal => Err(TimingError::MotionUnavailable { motion }),
         Motion::Via => {
-            let exact = TimingSpec {
-                method: TimingMethod::Exact,
-                ..spec.clone()
-            };
             // The heuristic's velocities with the `held` ones at 0, the couplings kept.
             let via = |durations: &[f64], held: &[Vec<bool>]| {
                 let mut v = quintic::via_point_velocities(joints, durations)?;
@@ -660,18 +692,17 @@ pub fn time_path(
                 }
                 Ok::<_, TimingError>(v)
             };
-            let initial: Vec<f64> = time_all(&exact, &zero_velocities)?
-                .iter()
-                .map(|s| s.duration)
-                .collect();
             let exact_durations = |velocities: &[Vec<f64>]| {
-                Ok::<_, TimingError>(
-                    time_all(&exact, velocities)?
-                        .iter()
-                        .map(|s| s.duration)
-                        .collect::<Vec<f64>>(),
-                )
+                per_segment(segments, |i| {
+                    exact_segment_duration(
+                        i,
+                        &states(velocities, i),
+                        &states(velocities, i + 1),
+                        limits,
+                    )
+                })
             };
+            let initial = exact_durations(&zero_velocities)?;
             let change = |next: &[f64], before: &[f64]| {
                 next.iter()
                     .zip(before)
@@ -1484,6 +1515,62 @@ mod tests {
         // The premise: on a good share of these paths the iteration cycles and its last
         // round is more than 1 % slower than its best.
         assert!(last_slower >= 20, "{last_slower} of 80");
+    }
+
+    #[test]
+    fn segments_timed_in_parallel_give_the_same_result_for_any_number_of_threads() {
+        let (_, mut unit) = exact_via(23);
+        let joints: Vec<Vec<f64>> = (0..30)
+            .map(|k| {
+                (0..5)
+                    .map(|j| 0.05 * f64::from(k) * (1.0 + 0.2 * j as f64) + 0.02 * unit())
+                    .collect()
+            })
+            .collect();
+        let limits = vec![Limits::new(1.0, 1.5).expect("limits"); 5];
+        let in_pool = |threads: usize, spec: &TimingSpec, joints: &[Vec<f64>]| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool")
+                .install(|| time_path(spec, joints, &limits, &[]))
+        };
+        let bits = |t: &PathTiming| -> Vec<u64> {
+            t.segments
+                .iter()
+                .flat_map(|s| std::iter::once(s.duration).chain(s.joint_times.iter().copied()))
+                .chain(t.velocities.iter().flatten().copied())
+                .map(f64::to_bits)
+                .collect()
+        };
+        let paper = experiment2().timing;
+        for motion in [Motion::RestToRest, Motion::Via] {
+            for method in [TimingMethod::CosineGa, TimingMethod::Exact] {
+                let spec = TimingSpec {
+                    motion,
+                    method,
+                    ..paper.clone()
+                };
+                let one = in_pool(1, &spec, &joints).expect("timed");
+                let four = in_pool(4, &spec, &joints).expect("timed");
+                assert_eq!(bits(&one), bits(&four), "{motion:?} {method:?}");
+            }
+        }
+        // Two segments that cannot be timed: the error names the first, on any pool.
+        let mut stuck = joints.clone();
+        stuck[5] = stuck[4].clone();
+        stuck[20] = stuck[19].clone();
+        let spec = TimingSpec {
+            motion: Motion::RestToRest,
+            method: TimingMethod::Exact,
+            ..paper
+        };
+        for threads in [1, 4] {
+            match in_pool(threads, &spec, &stuck) {
+                Err(TimingError::ZeroSegment { segment }) => assert_eq!(segment, 5, "{threads}"),
+                other => panic!("{threads} threads: {other:?}"),
+            }
+        }
     }
 
     #[test]
