@@ -1,9 +1,8 @@
 //! How `timing.motion = "via"` scales with the number of path points: `timing::time_path`
 //! (exact durations, experiment 2's limits, no couplings) on seeded planner-like joint paths
-//! (every joint from one end of its range to the other in uneven steps), for each size the
-//! wall time, the total and how many rounds the velocity iteration would need without its
-//! stops (the rounds are not exposed; the example re-times the whole path once per round
-//! count it tries, so only the first column is the cost of one `time_path`).
+//! (every joint from a start to a goal drawn in [-1, 1] rad, in steps that wobble by a
+//! tenth of a mean step), for each size the total of the motion and the wall time of one
+//! `time_path` (`RAYON_NUM_THREADS=1` times it on one thread).
 //!
 //! `cargo run --release -p pickup-benches --example via_scale [-- N1 N2 ...]`
 //! (default sizes 10, 100, 1000, 3000).

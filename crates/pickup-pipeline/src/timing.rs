@@ -16,7 +16,8 @@ use crate::scenario::{Motion, TimingMethod, TimingSpec};
 pub const LIMIT_SLACK: f64 = 1e-9;
 /// Relative change of every segment duration below which the via-point iteration stops.
 const VIA_CONVERGENCE: f64 = 1e-9;
-/// Most rounds of the via-point iteration (velocities depend on durations and back).
+/// Most rounds of the via-point iteration after its first (velocities depend on durations
+/// and back; each round times every segment).
 const VIA_MAX_ROUNDS: usize = 50;
 /// The via-point iteration stops after this many rounds without a faster motion than its
 /// fastest so far. Over the motion study's 64 `via` plans (`motion_study 30`), 20 gives the
@@ -1571,6 +1572,38 @@ mod tests {
                 other => panic!("{threads} threads: {other:?}"),
             }
         }
+    }
+
+    #[test]
+    fn the_error_of_segments_timed_in_parallel_is_the_lowest_failing_ones() {
+        // The lower failing segment fails last in time (it waits), so a collection that
+        // kept whichever error came first would name the higher one on a pool of several
+        // threads.
+        let time = |i: usize| -> Result<usize, TimingError> {
+            match i {
+                3 => {
+                    std::thread::sleep(std::time::Duration::from_millis(50));
+                    Err(TimingError::ZeroSegment { segment: 4 })
+                }
+                57 => Err(TimingError::ZeroSegment { segment: 58 }),
+                _ => Ok(i),
+            }
+        };
+        for threads in [1, 2, 4] {
+            let result = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool")
+                .install(|| per_segment(64, time));
+            match result {
+                Err(TimingError::ZeroSegment { segment }) => assert_eq!(segment, 4, "{threads}"),
+                other => panic!("{threads} threads: {other:?}"),
+            }
+        }
+        assert_eq!(
+            per_segment(64, |i| Ok::<_, TimingError>(2 * i)).expect("all"),
+            { (0..64).map(|i| 2 * i).collect::<Vec<_>>() }
+        );
     }
 
     #[test]

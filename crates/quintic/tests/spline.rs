@@ -36,11 +36,14 @@ const KNOT_POSITION_TOL: f64 = 1e-12;
 const CONTINUITY_TOL: f64 = 1e-9;
 /// Relative rounding allowed when comparing totals with the rest-to-rest closed form.
 const TOTAL_TOL: f64 = 1e-12;
-/// Rounds of the via-point fixed point (durations from velocities and back), as the
-/// pipeline's `timing.motion = "via"`.
+/// Rounds of the via-point iteration after its first (durations from velocities and
+/// back), as the pipeline's `timing.motion = "via"`.
 const VIA_ROUNDS: usize = 50;
-/// Relative change of every duration below which the via-point fixed point stops.
+/// Relative change of every duration below which the via-point iteration stops.
 const VIA_CONVERGENCE: f64 = 1e-9;
+/// Rounds without a faster motion after which the via-point iteration stops, as the
+/// pipeline's.
+const VIA_PATIENCE: usize = 20;
 /// Dense sampling per piece for the sampling re-check of the limits.
 const SAMPLES_PER_PIECE: usize = 200;
 
@@ -159,7 +162,9 @@ fn check(spline: &Spline, points: &[Vec<f64>], limits: &[Limits]) {
 /// The via-point timing of `points`, computed here as the pipeline's
 /// `timing.motion = "via"` does: heuristic via velocities, zero accelerations, every
 /// segment the shortest common duration for its boundary states (a general search, not
-/// the spline code), iterated to a fixed point. Repeated points are merged first (the
+/// the spline code), iterated toward a fixed point, the fastest round kept (the iteration
+/// often cycles) and the iteration stopped after `VIA_PATIENCE` rounds without a faster
+/// one. Repeated points are merged first (the
 /// spline passes them at one instant). `None` when the via motion does not exist (a
 /// heuristic velocity over its limit) or the path does not move.
 fn via_point_total(points: &[Vec<f64>], limits: &[Limits]) -> Option<f64> {
@@ -190,7 +195,9 @@ fn via_point_total(points: &[Vec<f64>], limits: &[Limits]) -> Option<f64> {
     };
     let rest = vec![vec![0.0; limits.len()]; distinct.len()];
     let mut durations = time_all(&rest)?;
-    for _ in 0..VIA_ROUNDS {
+    let mut best = f64::INFINITY;
+    let mut stale = 0;
+    for _ in 0..=VIA_ROUNDS {
         let velocities = via_point_velocities(&distinct, &durations).ok()?;
         let next = time_all(&velocities)?;
         let change = next
@@ -199,12 +206,18 @@ fn via_point_total(points: &[Vec<f64>], limits: &[Limits]) -> Option<f64> {
             .map(|(a, b)| ((a - b) / b).abs())
             .fold(0.0, f64::max);
         durations = next;
-        if change < VIA_CONVERGENCE {
+        let total: f64 = durations.iter().sum();
+        if total < best {
+            best = total;
+            stale = 0;
+        } else {
+            stale += 1;
+        }
+        if change < VIA_CONVERGENCE || stale >= VIA_PATIENCE {
             break;
         }
     }
-    let velocities = via_point_velocities(&distinct, &durations).ok()?;
-    Some(time_all(&velocities)?.iter().sum())
+    Some(best)
 }
 
 #[test]
