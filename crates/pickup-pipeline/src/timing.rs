@@ -479,11 +479,13 @@ fn time_segment(
     limits: &[Limits],
 ) -> Result<SegmentTiming, TimingError> {
     let oracles = joint_oracles(from, to, limits);
+    // The common search first: its errors name the joint (each joint's own search sees one
+    // joint, so its errors would all say joint 0).
+    let exact_duration = bounded(index, exact_common(&oracles)?)?;
     let exact_joint_times = oracles
         .iter()
         .map(|o| exact_common(std::slice::from_ref(o)))
         .collect::<Result<Vec<_>, _>>()?;
-    let exact_duration = bounded(index, exact_common(&oracles)?)?;
     let rest = oracles.iter().all(|o| at_rest(&o.from) && at_rest(&o.to));
     let mut ga = Vec::new();
     let mut ga_missed = false;
@@ -1604,6 +1606,31 @@ mod tests {
             per_segment(64, |i| Ok::<_, TimingError>(2 * i)).expect("all"),
             { (0..64).map(|i| 2 * i).collect::<Vec<_>>() }
         );
+    }
+
+    #[test]
+    fn a_boundary_over_its_limit_is_named_by_its_own_joint() {
+        let limits = vec![Limits::new(1.0, 1.0).expect("limits"); 4];
+        let from: Vec<State> = (0..4)
+            .map(|j| State::new(0.0, if j == 2 { 1.5 } else { 0.1 }, 0.0))
+            .collect();
+        let to: Vec<State> = (0..4).map(|_| State::new(1.0, 0.0, 0.0)).collect();
+        let spec = TimingSpec {
+            method: TimingMethod::Exact,
+            ..experiment2().timing
+        };
+        for e in [
+            time_segment(&spec, 0, &from, &to, &limits).map(|s| s.duration),
+            exact_segment_duration(0, &from, &to, &limits),
+        ] {
+            match e {
+                Err(TimingError::Quintic(quintic::QuinticError::InfeasibleBoundary {
+                    joint,
+                    ..
+                })) => assert_eq!(joint, 2),
+                other => panic!("{other:?}"),
+            }
+        }
     }
 
     #[test]
