@@ -720,29 +720,25 @@ pub fn time_path(
             // are kept, with those durations, and the iteration stops once
             // `VIA_PATIENCE` rounds brought none faster.
             let fixed_point = |held: &[Vec<bool>]| {
-                let mut velocities = via(&initial, held)?;
-                let mut durations = exact_durations(&velocities)?;
-                let mut moved = change(&durations, &initial);
-                let mut best = (
-                    durations.iter().sum::<f64>(),
-                    durations.clone(),
-                    velocities.clone(),
-                );
+                let mut durations = initial.clone();
+                // (total, its durations, its velocities): every round's total is finite
+                // (`exact_segment_duration` refuses NaN), so the first round sets it.
+                let mut best = (f64::INFINITY, Vec::new(), Vec::new());
                 let mut stale = 0;
-                for _ in 0..VIA_MAX_ROUNDS {
-                    if moved < VIA_CONVERGENCE || stale >= VIA_PATIENCE {
-                        break;
-                    }
-                    velocities = via(&durations, held)?;
+                for _ in 0..=VIA_MAX_ROUNDS {
+                    let velocities = via(&durations, held)?;
                     let next = exact_durations(&velocities)?;
-                    moved = change(&next, &durations);
+                    let moved = change(&next, &durations);
                     durations = next;
                     let total: f64 = durations.iter().sum();
                     if total < best.0 {
-                        best = (total, durations.clone(), velocities.clone());
+                        best = (total, durations.clone(), velocities);
                         stale = 0;
                     } else {
                         stale += 1;
+                    }
+                    if moved < VIA_CONVERGENCE || stale >= VIA_PATIENCE {
+                        break;
                     }
                 }
                 Ok::<_, TimingError>((best.1, best.2))

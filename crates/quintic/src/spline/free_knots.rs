@@ -729,20 +729,27 @@ impl Run<'_, '_> {
     /// Time-scales `it` to its limits and keeps it when its sampled clearance clears the
     /// margin (provisional: not certified by the caller yet).
     fn sampled(&self, it: &Iterate) -> Option<Iterate> {
-        self.clear_with_minima(it.certified(self.limits)?)
-            .map(|(next, _)| next)
+        let next = it.certified(self.limits)?;
+        self.clear_profile(&next)?;
+        Some(next)
     }
 
     /// `next` (already time-scaled and certified) when its sampled clearance clears the
     /// margin, with the local minima of that clearance ([`minima_of`]) for the next
     /// subproblem.
     fn clear_with_minima(&self, next: Iterate) -> Option<(Iterate, Vec<Vec<f64>>)> {
-        let values = profile(&next, self.constraint, self.options.check_samples).ok()?;
+        let values = self.clear_profile(&next)?;
+        Some((next, minima_of(&values)))
+    }
+
+    /// The sampled clearance [`profile`] of `it` when its least value clears the margin.
+    fn clear_profile(&self, it: &Iterate) -> Option<Vec<Vec<f64>>> {
+        let values = profile(it, self.constraint, self.options.check_samples).ok()?;
         let c = values
             .iter()
             .flatten()
             .fold(f64::INFINITY, |m, &c| m.min(c));
-        (c >= self.margin).then(|| (next, minima_of(&values)))
+        (c >= self.margin).then_some(values)
     }
 
     /// Whether the caller's `certify` accepts `it` (tightening the margin when not).

@@ -428,10 +428,11 @@ pub(crate) fn solve_counted(
         (0..columns).collect(),
         diag,
     );
-    // `best` and `first` in the variables of `layout`; `columns_of_best` in the QP's.
+    // `best` and `first` (with its predicted decrease) in the variables of `layout`;
+    // `columns_of_best` in the QP's.
     let mut best: Option<Vec<f64>> = None;
     let mut columns_of_best: Vec<f64>;
-    let mut first: Option<Vec<f64>> = None;
+    let mut first: Option<(Vec<f64>, f64)> = None;
     let accuracy = if free.is_some() {
         Accuracy {
             tolerance: FREE_SOLVER_TOLERANCE,
@@ -462,7 +463,7 @@ pub(crate) fn solve_counted(
                             converged: true,
                         });
                     }
-                    first = Some(y.clone());
+                    first = Some((y.clone(), predicted));
                 }
                 best = Some(y);
                 columns_of_best = x;
@@ -556,8 +557,7 @@ pub(crate) fn solve_counted(
         }
     }
     let last = best?;
-    let first = first?;
-    let predicted = layout.predicted_decrease(&it.h, &first);
+    let (first, predicted) = first?;
     let mut candidates = vec![last];
     if candidates[0] != first {
         candidates.push(first);
