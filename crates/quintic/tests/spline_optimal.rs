@@ -3,7 +3,7 @@
 
 use quintic::{
     ConfigConstraint, Limits, LinearCoupling, OptimalOptions, QuinticError, Spline, SplineOptions,
-    rest_to_rest, smooth,
+    rest_to_rest, smooth, smooth_coupled,
 };
 
 mod disc;
@@ -473,4 +473,52 @@ fn optimal_is_never_slower_than_smooth_on_a_seeded_set_of_scenes() {
         compared >= 3,
         "only {compared} scenes where smooth is clear"
     );
+}
+
+/// Under a coupling between joints of different limits, `optimal` is never slower than the
+/// fixed-knot optimum that keeps the coupling (`smooth_coupled`): with a certificate that
+/// refuses every motion whose knots left the waypoints (so no free-knot step is ever
+/// taken), and with the default one.
+#[test]
+fn optimal_is_never_slower_than_the_coupled_smooth_motion() {
+    // Joint 2 follows joint 0 (q2 = q0) under looser limits.
+    let disc = Disc { dof: 3, ..DISC };
+    let points: Vec<Vec<f64>> = waypoints().iter().map(|p| vec![p[0], p[1], p[0]]).collect();
+    let lim = vec![
+        Limits::new(2.0, 1.0).unwrap(),
+        Limits::new(2.0, 1.0).unwrap(),
+        Limits::new(3.0, 2.0).unwrap(),
+    ];
+    let coupling = LinearCoupling::new(vec![1.0, 0.0, -1.0], 0.0).unwrap();
+    let couplings = std::slice::from_ref(&coupling);
+    let fixed = smooth_coupled(&points, &lim, couplings, &SplineOptions::default()).unwrap();
+    assert!(certified_clear(&fixed, &disc, 2.0));
+    let on_waypoints = |s: &Spline| {
+        s.waypoints().len() == points.len()
+            && s.waypoints()
+                .iter()
+                .zip(&points)
+                .all(|(a, b)| a.iter().zip(b).all(|(x, y)| (x - y).abs() <= 1e-12))
+    };
+    for knots_fixed in [true, false] {
+        let mut certify =
+            |s: &Spline| certified_clear(s, &disc, 2.0) && (!knots_fixed || on_waypoints(s));
+        let s = quintic::optimal(
+            &points,
+            &lim,
+            &disc,
+            couplings,
+            &with_margin(),
+            &mut certify,
+        )
+        .unwrap();
+        assert!(
+            s.total_duration() <= fixed.total_duration(),
+            "knots fixed {knots_fixed}: optimal {} s, smooth_coupled {} s",
+            s.total_duration(),
+            fixed.total_duration()
+        );
+        assert!(certify(&s));
+        assert_coupling_holds(&s, &coupling);
+    }
 }

@@ -44,8 +44,10 @@
 //!    the bent straight line (3.) is the only seed, and neither clearing is an error);
 //! 2. the fixed-knot optimum of [`super::smooth`] through the waypoints, its knot velocities
 //!    and accelerations projected onto the couplings' null space and time-scaled: a seed
-//!    only where the bent line (3.) does not clear; otherwise it is tried at the end, so
-//!    that the result is never slower than it, unless the result is already faster than
+//!    only where the bent line (3.) does not clear. At the end the fixed-knot optimum
+//!    under the couplings ([`super::smooth_coupled`], the motion `smooth` gives; where
+//!    there are none, this same seed, tried only if it was not a seed) is tried, so that
+//!    the result is never slower than it, unless the result is already faster than
 //!    any motion through the waypoints can be (each joint's travel along them, `Σ |Δq_j|`,
 //!    takes at least its bang-bang time);
 //! 3. the straight joint line from the first to the last waypoint (one rest-to-rest piece
@@ -702,6 +704,20 @@ fn split_longest(it: &Iterate, count: usize) -> Result<Iterate, QuinticError> {
     resampled(it, &times)
 }
 
+/// Which fixed-knot optimum [`Run::fixed_knot_seed`] computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum FixedKnots {
+    /// [`super::smooth`] without the couplings, its knot states then projected onto them:
+    /// a slower motion than `Held` where a coupled joint has other limits than its partner
+    /// (experiment 2: 3.7461 s against 3.4090 s), but the better start (session 18: from
+    /// `Held` experiment 2's `optimal` ends at 2.2867 s instead of 2.2344 s in 561 ms
+    /// instead of 394 ms, the motion study's sum +0.21 %).
+    Projected,
+    /// [`super::smooth_coupled`] under the couplings, the motion `smooth` gives: what the
+    /// result must never be slower than.
+    Held,
+}
+
 /// What one run of [`optimal`] carries from stage to stage.
 struct Run<'a, 'c> {
     limits: &'a [Limits],
@@ -768,20 +784,40 @@ impl Run<'_, '_> {
         self.certifies(&next).then_some(next)
     }
 
-    /// The fixed-knot optimum of [`super::smooth`] through `distinct` (more than two
-    /// waypoints), its knot velocities and accelerations projected onto the couplings
-    /// (positions keep them already), on the pieces of `rest`, accepted like a step.
-    fn fixed_knot_seed(&mut self, distinct: &[Vec<f64>], rest: &Iterate) -> Option<Iterate> {
-        let seed = self.fixed_knot_candidate(distinct, rest)?;
+    /// The fixed-knot optimum through `distinct` (more than two waypoints) as `kind` says,
+    /// its knot velocities and accelerations projected onto the couplings (positions keep
+    /// them already), on the pieces of `rest`, accepted like a step.
+    fn fixed_knot_seed(
+        &mut self,
+        distinct: &[Vec<f64>],
+        rest: &Iterate,
+        kind: FixedKnots,
+    ) -> Option<Iterate> {
+        let seed = self.fixed_knot_candidate(distinct, rest, kind)?;
         self.accept(&seed)
     }
 
     /// [`Run::fixed_knot_seed`] before its acceptance (couplings checked).
-    fn fixed_knot_candidate(&mut self, distinct: &[Vec<f64>], rest: &Iterate) -> Option<Iterate> {
+    fn fixed_knot_candidate(
+        &mut self,
+        distinct: &[Vec<f64>],
+        rest: &Iterate,
+        kind: FixedKnots,
+    ) -> Option<Iterate> {
         if distinct.len() <= 2 {
             return None;
         }
-        let fixed = super::smooth(distinct, self.limits, &self.options.spline).ok()?;
+        let spline = &self.options.spline;
+        let fixed = match kind {
+            FixedKnots::Projected => super::smooth(distinct, self.limits, spline),
+            // The uncoupled optimum where the waypoints keep a coupling only to more than
+            // `SMOOTH_COUPLING_TOLERANCE` (a `coupling_tolerance` above it).
+            FixedKnots::Held => {
+                super::smooth_coupled(distinct, self.limits, self.couplings, spline)
+                    .or_else(|_| super::smooth(distinct, self.limits, spline))
+            }
+        }
+        .ok()?;
         let work = fixed.counts();
         self.counts.qp_solves += work.qp_solves;
         self.counts.interior_point_iterations += work.interior_point_iterations;
@@ -1181,7 +1217,7 @@ pub fn optimal(
         && let Some(rest) = &rest_ok
     {
         fixed_tried = true;
-        if let Some(seed) = run.fixed_knot_seed(&points, rest)
+        if let Some(seed) = run.fixed_knot_seed(&points, rest, FixedKnots::Projected)
             && seed.total() < best.total()
         {
             best = seed;
@@ -1255,12 +1291,16 @@ pub fn optimal(
     if current.total() < best.total() {
         best = current;
     }
-    // Never slower than the fixed-knot optimum: skipped only where no motion through the
-    // waypoints (so neither `smooth`) can be faster than the result.
-    if !fixed_tried
+    // The margin grew where `certify` refused the programme's steps; the motions through
+    // the waypoints below are checked by `certify` itself, so at the first margin again.
+    run.margin = options.clearance_margin;
+    // Never slower than the fixed-knot optimum under the couplings (`smooth`'s motion):
+    // skipped only where no motion through the waypoints can be faster than the result, or
+    // where that optimum is the seed tried already (no couplings).
+    if (!fixed_tried || !couplings.is_empty())
         && let Some(rest) = &rest_ok
         && best.total() > through_waypoints_bound(&points, limits)
-        && let Some(seed) = run.fixed_knot_seed(&points, rest)
+        && let Some(seed) = run.fixed_knot_seed(&points, rest, FixedKnots::Held)
         && seed.total() < best.total()
     {
         best = seed;
@@ -1268,7 +1308,7 @@ pub fn optimal(
     // After a knot reduction, the same through the whole path.
     if let Some(full_rest) = &full
         && best.total() > through_waypoints_bound(&distinct, limits)
-        && let Some(seed) = run.fixed_knot_seed(&distinct, full_rest)
+        && let Some(seed) = run.fixed_knot_seed(&distinct, full_rest, FixedKnots::Held)
         && seed.total() < best.total()
     {
         best = seed;

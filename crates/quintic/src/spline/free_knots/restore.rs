@@ -39,7 +39,8 @@
 //! deep inside an obstacle is a planning problem, not a seed to restore.
 
 use super::{
-    ConfigConstraint, Iterate, NullSpace, Run, TINY_NORM2, piece_clearances, sampled_clearance,
+    ConfigConstraint, FixedKnots, Iterate, NullSpace, Run, TINY_NORM2, piece_clearances,
+    sampled_clearance,
 };
 use crate::Limits;
 
@@ -157,7 +158,7 @@ impl Run<'_, '_> {
     /// that the sampled check and `certify` accept.
     pub(super) fn restored(&mut self, distinct: &[Vec<f64>], rest: &Iterate) -> Option<Iterate> {
         let mut candidates: Vec<Iterate> = Vec::with_capacity(2);
-        if let Some(fixed) = self.fixed_knot_candidate(distinct, rest) {
+        if let Some(fixed) = self.fixed_knot_candidate(distinct, rest, FixedKnots::Projected) {
             candidates.push(fixed);
         }
         if self.keeps_couplings(rest) {
