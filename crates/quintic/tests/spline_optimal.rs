@@ -512,8 +512,11 @@ fn optimal_is_never_slower_than_the_coupled_smooth_motion() {
             &mut certify,
         )
         .unwrap();
+        // The same motion re-certified may come out longer by the certificate's scale
+        // nudges (1e-14 relative, doubling, at most 16 times: below 1e-9); the gap this
+        // guards against is 5 % here (2.9051 s against 2.7684 s).
         assert!(
-            s.total_duration() <= fixed.total_duration(),
+            s.total_duration() <= fixed.total_duration() * (1.0 + 1e-9),
             "knots fixed {knots_fixed}: optimal {} s, smooth_coupled {} s",
             s.total_duration(),
             fixed.total_duration()

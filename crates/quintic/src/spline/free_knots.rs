@@ -45,11 +45,11 @@
 //! 2. the fixed-knot optimum of [`super::smooth`] through the waypoints, its knot velocities
 //!    and accelerations projected onto the couplings' null space and time-scaled: a seed
 //!    only where the bent line (3.) does not clear. At the end the fixed-knot optimum
-//!    under the couplings ([`super::smooth_coupled`], the motion `smooth` gives; where
-//!    there are none, this same seed, tried only if it was not a seed) is tried, so that
-//!    the result is never slower than it, unless the result is already faster than
-//!    any motion through the waypoints can be (each joint's travel along them, `Σ |Δq_j|`,
-//!    takes at least its bang-bang time);
+//!    under the couplings ([`super::smooth_coupled`]; without couplings the same motion as
+//!    this seed) is tried at the first clearance margin, so that the result is never
+//!    slower than it wherever it clears the sampled check and passes `certify`, unless the
+//!    result is already faster than any motion through the waypoints can be (each
+//!    joint's travel along them, `Σ |Δq_j|`, takes at least its bang-bang time);
 //! 3. the straight joint line from the first to the last waypoint (one rest-to-rest piece
 //!    split at equal times), **bent** where it is not clear: each interior knot is pushed
 //!    along the clearance gradient (projected onto the couplings) by the deficit of its
@@ -711,10 +711,11 @@ enum FixedKnots {
     /// a slower motion than `Held` where a coupled joint has other limits than its partner
     /// (experiment 2: 3.7461 s against 3.4090 s), but the better start (session 18: from
     /// `Held` experiment 2's `optimal` ends at 2.2867 s instead of 2.2344 s in 561 ms
-    /// instead of 394 ms, the motion study's sum +0.21 %).
+    /// instead of 394 ms, the motion study's sum +0.21 %). The seed.
     Projected,
-    /// [`super::smooth_coupled`] under the couplings, the motion `smooth` gives: what the
-    /// result must never be slower than.
+    /// [`super::smooth_coupled`] under the couplings (the pipeline's `motion = "smooth"`):
+    /// tried at the end, so that the result is never slower than it where it passes the
+    /// sampled check and `certify`.
     Held,
 }
 
@@ -810,8 +811,9 @@ impl Run<'_, '_> {
         let spline = &self.options.spline;
         let fixed = match kind {
             FixedKnots::Projected => super::smooth(distinct, self.limits, spline),
-            // The uncoupled optimum where the waypoints keep a coupling only to more than
-            // `SMOOTH_COUPLING_TOLERANCE` (a `coupling_tolerance` above it).
+            // Where `smooth_coupled` fails (for example, waypoints that keep a coupling only
+            // to more than `SMOOTH_COUPLING_TOLERANCE`, under a `coupling_tolerance` above
+            // it), the uncoupled optimum, projected.
             FixedKnots::Held => {
                 super::smooth_coupled(distinct, self.limits, self.couplings, spline)
                     .or_else(|_| super::smooth(distinct, self.limits, spline))
@@ -1210,19 +1212,16 @@ pub fn optimal(
     } else {
         None
     };
-    // The fixed-knot optimum (`smooth`): a seed where no bent line clears; otherwise only
-    // at the end, where the result could be slower than it.
-    let mut fixed_tried = false;
+    // The fixed-knot optimum (`smooth`, projected onto the couplings): a seed where no bent
+    // line clears. (The end tries the optimum under the couplings, unless the lower bound
+    // of every motion through the waypoints rules it out.)
     if line.is_none()
         && let Some(rest) = &rest_ok
+        && let Some(seed) = run.fixed_knot_seed(&points, rest, FixedKnots::Projected)
+        && seed.total() < best.total()
     {
-        fixed_tried = true;
-        if let Some(seed) = run.fixed_knot_seed(&points, rest, FixedKnots::Projected)
-            && seed.total() < best.total()
-        {
-            best = seed;
-            run.report.seed = SeedKind::FixedKnots;
-        }
+        best = seed;
+        run.report.seed = SeedKind::FixedKnots;
     }
     run.report.seed_total = best.total();
     // A single piece of the path itself (a reduced path's goes on: its coarse seeds have
@@ -1291,27 +1290,22 @@ pub fn optimal(
     if current.total() < best.total() {
         best = current;
     }
-    // The margin grew where `certify` refused the programme's steps; the motions through
-    // the waypoints below are checked by `certify` itself, so at the first margin again.
-    run.margin = options.clearance_margin;
-    // Never slower than the fixed-knot optimum under the couplings (`smooth`'s motion):
-    // skipped only where no motion through the waypoints can be faster than the result, or
-    // where that optimum is the seed tried already (no couplings).
-    if (!fixed_tried || !couplings.is_empty())
-        && let Some(rest) = &rest_ok
-        && best.total() > through_waypoints_bound(&points, limits)
-        && let Some(seed) = run.fixed_knot_seed(&points, rest, FixedKnots::Held)
-        && seed.total() < best.total()
-    {
-        best = seed;
-    }
-    // After a knot reduction, the same through the whole path.
-    if let Some(full_rest) = &full
-        && best.total() > through_waypoints_bound(&distinct, limits)
-        && let Some(seed) = run.fixed_knot_seed(&distinct, full_rest, FixedKnots::Held)
-        && seed.total() < best.total()
-    {
-        best = seed;
+    // Never slower than the fixed-knot optimum under the couplings (what `smooth_coupled`
+    // gives) where that motion clears the sampled check and passes `certify`: skipped only
+    // where no motion through the waypoints can be faster than the result. The margin grew
+    // where `certify` refused the programme's steps (and may grow here); these motions are
+    // checked by `certify` itself, so each at the first margin.
+    let through: [(&[Vec<f64>], Option<&Iterate>); 2] =
+        [(&points, Some(&rest)), (&distinct, full.as_ref())];
+    for (waypoints, pieces) in through {
+        run.margin = options.clearance_margin;
+        if let Some(pieces) = pieces
+            && best.total() > through_waypoints_bound(waypoints, limits)
+            && let Some(seed) = run.fixed_knot_seed(waypoints, pieces, FixedKnots::Held)
+            && seed.total() < best.total()
+        {
+            best = seed;
+        }
     }
     if run.report.iterations >= options.max_total_iterations {
         run.report.stop = StopReason::IterationLimit;
