@@ -527,20 +527,42 @@ fn minima_of(profile: &[Vec<f64>]) -> Vec<Vec<f64>> {
 }
 
 /// A lower bound (s) of every motion through `waypoints` in order, at rest at both ends,
-/// under `limits`: joint `j` travels at least `S_j = Σ_i |q_j(i+1) - q_j(i)|`, and its
-/// travelled distance `s(t) = ∫ |q_j'|` starts and ends at rest with `s' <= vmax`,
-/// `|s''| <= amax`, so it needs at least the bang-bang time of `S_j`; the slowest joint's.
+/// under `limits`: the slowest joint's sum, over the monotone runs of its waypoint values,
+/// of the bang-bang time of the run's travel.
+///
+/// Why it bounds: split joint `j`'s waypoint values `x_0, ..., x_n` at their turning
+/// points into runs (maximal monotone stretches; equal neighbours belong to either). Where
+/// the values rise to a turning point `x_k` and fall after it, the motion's position on
+/// the time interval from the previous run's extremum to the pass through the next
+/// turning point has an interior maximum of at least `x_k`, where its velocity is zero
+/// (likewise for a fall and a minimum). So the motion splits into consecutive intervals,
+/// each from rest to rest (in velocity) covering at least its run's travel, and each
+/// needs at least the bang-bang time of that travel under `vmax` and `amax`. Without a
+/// turning point this is the bang-bang time of the net travel. The jerk limit is left
+/// out: at an interior turning point the acceleration is not zero, so the jerk-limited
+/// rest-to-rest time would not bound there.
 /// 0 where a bound cannot be formed (so that nothing is skipped on it).
 fn through_waypoints_bound(waypoints: &[Vec<f64>], limits: &[Limits]) -> f64 {
     limits
         .iter()
         .enumerate()
         .map(|(j, l)| {
-            let travel: f64 = waypoints
-                .windows(2)
-                .map(|w| (w[1][j] - w[0][j]).abs())
-                .sum();
-            crate::rest_to_rest::bang_bang_time(travel, l).unwrap_or(0.0)
+            let mut total = 0.0;
+            // The current run's travel and direction (0 before the first move).
+            let (mut run, mut direction) = (0.0, 0.0_f64);
+            for w in waypoints.windows(2) {
+                let d = w[1][j] - w[0][j];
+                if d == 0.0 || !d.is_finite() {
+                    continue;
+                }
+                if direction != 0.0 && d.signum() != direction {
+                    total += crate::rest_to_rest::bang_bang_time(run, l).unwrap_or(0.0);
+                    run = 0.0;
+                }
+                direction = d.signum();
+                run += d.abs();
+            }
+            total + crate::rest_to_rest::bang_bang_time(run, l).unwrap_or(0.0)
         })
         .fold(0.0, f64::max)
 }
@@ -1317,6 +1339,33 @@ pub fn optimal(
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    /// A joint that turns back at a waypoint stops there (in velocity) on the way: the
+    /// bound counts each run from rest to rest, above the bang-bang time of the whole
+    /// travel, and `smooth` (a motion through the same waypoints) is still no faster.
+    #[test]
+    fn the_waypoint_bound_counts_each_run_of_a_joint_that_turns_back() {
+        let limits = vec![Limits::new(1.0, 2.0).unwrap()];
+        let waypoints = vec![vec![0.0], vec![1.0], vec![0.0]];
+        // Each run of 1 rad: 1 / 1 + 1 / 2 = 1.5 s (1 rad > vmax² / amax = 0.5 rad).
+        let bound = through_waypoints_bound(&waypoints, &limits);
+        assert_eq!(bound.to_bits(), 3.0f64.to_bits(), "{bound}");
+        let travel = crate::rest_to_rest::bang_bang_time(2.0, &limits[0]).unwrap();
+        assert!(bound > travel, "{bound} vs {travel}");
+        let fixed = super::super::smooth(&waypoints, &limits, &SplineOptions::default()).unwrap();
+        assert!(
+            fixed.total_duration() >= bound,
+            "{} vs {bound}",
+            fixed.total_duration()
+        );
+        // A waypoint repeated or a joint that holds still starts no run.
+        let held = vec![vec![0.0], vec![1.0], vec![1.0], vec![2.0]];
+        let one = crate::rest_to_rest::bang_bang_time(2.0, &limits[0]).unwrap();
+        assert_eq!(
+            through_waypoints_bound(&held, &limits).to_bits(),
+            one.to_bits()
+        );
+    }
 
     proptest! {
         /// The waypoint bound is a lower bound: `smooth` through the same waypoints (its
