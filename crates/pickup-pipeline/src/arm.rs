@@ -558,7 +558,9 @@ impl ArmCheck {
 
 /// Smallest clearance of the pieces of `points` to the `obstacles` (each tagged with its
 /// index), minus `inflate`: `(clearance, obstacle, piece)`; an arm of one point is that
-/// point (`piece = None`).
+/// point (`piece = None`). On a tie the first piece, then the first obstacle, wins (two
+/// pieces that meet at the closest point tie), as in [`indexed_closest`]: the contact's
+/// piece steers the clearance gradient, so the scan and the index must name the same one.
 fn closest_on_pieces<'f>(
     obstacles: impl Iterator<Item = (usize, &'f dyn DistanceField)> + Clone,
     points: &[DVec3],
@@ -585,17 +587,27 @@ fn closest_on_pieces<'f>(
         }
     }
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut best: Option<(f64, usize, Option<usize>)> = None;
+    // The three-value bounds and the certified minima round differently (by about 1e-16
+    // of the coordinates): a pair is skipped only when its bound is above the best value by
+    // more than the index's slack, so that no pair which could beat or tie it is.
+    let scale = points
+        .iter()
+        .map(|p| p.abs().max_element())
+        .fold(0.0, f64::max);
+    // (clearance, piece, obstacle) of the best pair so far.
+    let mut best: Option<(f64, usize, usize)> = None;
     for (bound, i, o, field) in pairs {
-        if best.is_some_and(|b| bound >= b.0) {
+        if best.is_some_and(|b| {
+            bound - b.0 > apf_plan::PRUNE_SLACK * (1.0 + scale + bound.abs() + inflate)
+        }) {
             break;
         }
         let d = segment_minimum(field, points[i], points[i + 1]).lower_bound - inflate;
-        if best.is_none_or(|b| d < b.0) {
-            best = Some((d, o, Some(i)));
+        if best.is_none_or(|b| d < b.0 || (d == b.0 && (i, o) < (b.1, b.2))) {
+            best = Some((d, i, o));
         }
     }
-    best
+    best.map(|(d, i, o)| (d, o, Some(i)))
 }
 
 /// Lower bound of a convex, `L`-Lipschitz function along a piece from its values `[f0, fm,
@@ -1044,5 +1056,81 @@ mod tests {
         }
         assert!(tight > 1000, "{tight} of 3000 tighter by 1 mm");
         assert!(piece_lower_bound([1.0, f64::NAN, 1.0], 0.1).is_infinite());
+    }
+
+    /// Above `LINEAR_SCAN_MAX` obstacles the readings come from the index: the same value
+    /// to the bit and the same contact (obstacle and piece) as the scan of the same set,
+    /// also where two pieces meet at the closest point and tie, and with a link radius.
+    /// The contact's piece steers the clearance gradient, so a different piece on a tie
+    /// made `optimal` end elsewhere once a scene grew past 64 obstacles far from the arm.
+    #[test]
+    fn the_index_reads_the_same_contact_as_the_scan() {
+        let arm = dh_kin::PitchYawArm::paper();
+        let pole = Cylinder::new(DVec3::new(0.53, 0.10, 0.20), 0.01, 0.40).unwrap();
+        let ball = Sphere::new(DVec3::new(0.30, -0.20, 0.25), 0.03).unwrap();
+        let block =
+            Cuboid::new(DVec3::new(0.10, 0.35, 0.15), DVec3::new(0.05, 0.04, 0.06)).unwrap();
+        let mut state = 11;
+        let spheres: Vec<Sphere> = (0..70)
+            .map(|_| {
+                let r = 0.9 + 2.1 * unit(&mut state);
+                let th = std::f64::consts::TAU * unit(&mut state);
+                let centre = DVec3::new(r * th.cos(), r * th.sin(), 0.6 * unit(&mut state));
+                Sphere::new(centre, 0.01).unwrap()
+            })
+            .collect();
+        let mut fields: Vec<&dyn DistanceField> = vec![&pole, &ball, &block];
+        fields.extend(spheres.iter().map(|s| s as &dyn DistanceField));
+        let mut pts = Vec::new();
+        let (mut ties, mut cases) = (0, 0);
+        for link_radius in [0.0, 0.02] {
+            let indexed = ArmModel::new(arm.chain(), &fields, link_radius, 0.0).unwrap();
+            assert!(indexed.index.is_some());
+            let mut scanned = indexed.clone();
+            scanned.index = None;
+            for case in 0..10_000 {
+                let q: Vec<f64> = (0..5).map(|_| (unit(&mut state) - 0.5) * 2.0).collect();
+                indexed.points_into(&q, &mut pts).unwrap();
+                let (a, b) = (
+                    indexed.obstacle_reading(&pts).unwrap(),
+                    scanned.obstacle_reading(&pts).unwrap(),
+                );
+                assert_eq!(
+                    (a.value.to_bits(), a.contact),
+                    (b.value.to_bits(), b.contact),
+                    "case {case}, link radius {link_radius}: {a:?} vs {b:?}"
+                );
+                // How often the contact sits where two pieces meet (both give the value).
+                if let Contact::Obstacle {
+                    obstacle,
+                    piece: Some(k),
+                } = b.contact
+                {
+                    let other = |k: usize| {
+                        let one = [pts[k], pts[k + 1]];
+                        closest_on_pieces(
+                            std::iter::once((obstacle, fields[obstacle])),
+                            &one,
+                            link_radius,
+                        )
+                        .map(|r| r.0)
+                    };
+                    let next = (k + 2 < pts.len()).then(|| other(k + 1)).flatten();
+                    ties += usize::from(next.is_some_and(|v| v.to_bits() == b.value.to_bits()));
+                }
+                let tip = *pts.last().unwrap();
+                let (a, b) = (
+                    indexed.point_reading(tip).unwrap(),
+                    scanned.point_reading(tip).unwrap(),
+                );
+                assert_eq!(
+                    (a.value.to_bits(), a.contact),
+                    (b.value.to_bits(), b.contact)
+                );
+                cases += 1;
+            }
+        }
+        // The tie the old scan broke otherwise is common on this arm.
+        assert!(ties > 100, "{ties} ties in {cases} cases");
     }
 }
