@@ -534,6 +534,50 @@ fn positions_at_samples(traj: &Trajectory, rate: f64) -> Vec<Vec<f64>> {
     out
 }
 
+/// Obstacles out of the arm's reach change nothing, also once there are enough of them for
+/// the arm model to read them through its index instead of scanning them (more than
+/// `apf_plan::LINEAR_SCAN_MAX`): experiment 2 with 64 small spheres 1.5-3 m from the base
+/// plans the same `optimal` motion, to the bit, as without them. (Before the scan broke
+/// ties between arm pieces as the index does, the two ended at 2.2344 s and 2.2313 s.)
+#[test]
+fn far_obstacles_read_through_the_index_leave_the_optimal_motion_unchanged() {
+    let mut s = load(&scenario_path("general-obstacle.toml")).unwrap();
+    s.timing.motion = Motion::Optimal;
+    s.timing.method = TimingMethod::Exact;
+    let alone = plan(&s).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let far = apf_plan::LINEAR_SCAN_MAX;
+    for _ in 0..far {
+        let (r, th, z) = (
+            uniform(&mut rng, 1.5, 3.0),
+            uniform(&mut rng, 0.0, std::f64::consts::TAU),
+            uniform(&mut rng, 0.0, 0.6),
+        );
+        s.obstacles
+            .push(pickup_pipeline::scenario::Obstacle::Sphere {
+                center: glam::DVec3::new(r * th.cos(), r * th.sin(), z),
+                radius: 0.01,
+            });
+    }
+    assert!(s.obstacles.len() > apf_plan::LINEAR_SCAN_MAX);
+    let crowded = plan(&s).unwrap();
+    assert!(alone.verified() && crowded.verified());
+    let durations = |o: &Outcome| -> Vec<u64> {
+        o.trajectory
+            .segments()
+            .iter()
+            .map(|seg| seg.duration().to_bits())
+            .collect()
+    };
+    assert_eq!(
+        durations(&alone),
+        durations(&crowded),
+        "{} s alone, {} s among {far} far spheres",
+        alone.trajectory.total_duration(),
+        crowded.trajectory.total_duration()
+    );
+}
+
 #[test]
 fn experiment_2_optimal_holds_the_tool_vertical_at_every_sample_is_c2_and_within_limits() {
     let o = exp2(Motion::Optimal, TimingMethod::Exact, false);
