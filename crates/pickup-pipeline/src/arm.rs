@@ -603,7 +603,7 @@ fn closest_on_pieces<'f>(
             break;
         }
         let d = segment_minimum(field, points[i], points[i + 1]).lower_bound - inflate;
-        if best.is_none_or(|b| d < b.0 || (d == b.0 && (i, o) < (b.1, b.2))) {
+        if best.is_none_or(|b| d < b.0 || (d.total_cmp(&b.0).is_eq() && (i, o) < (b.1, b.2))) {
             best = Some((d, i, o));
         }
     }

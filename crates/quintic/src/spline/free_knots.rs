@@ -548,18 +548,19 @@ fn through_waypoints_bound(waypoints: &[Vec<f64>], limits: &[Limits]) -> f64 {
         .enumerate()
         .map(|(j, l)| {
             let mut total = 0.0;
-            // The current run's travel and direction (0 before the first move).
-            let (mut run, mut direction) = (0.0, 0.0_f64);
+            // The current run's travel and whether it rises (`None` before the first move).
+            let (mut run, mut rising) = (0.0, None::<bool>);
             for w in waypoints.windows(2) {
                 let d = w[1][j] - w[0][j];
-                if d == 0.0 || !d.is_finite() {
+                if !(d.abs() > 0.0 && d.is_finite()) {
                     continue;
                 }
-                if direction != 0.0 && d.signum() != direction {
+                let up = d > 0.0;
+                if rising.is_some_and(|r| r != up) {
                     total += crate::rest_to_rest::bang_bang_time(run, l).unwrap_or(0.0);
                     run = 0.0;
                 }
-                direction = d.signum();
+                rising = Some(up);
                 run += d.abs();
             }
             total + crate::rest_to_rest::bang_bang_time(run, l).unwrap_or(0.0)
