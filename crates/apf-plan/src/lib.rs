@@ -24,4 +24,6 @@ pub use problem::{
     min_clearance, path_length,
 };
 pub use rrt::{Bounds, RrtStar, RrtStarOptions};
-pub use set::{LINEAR_SCAN_MAX, Nearest, ObstacleSet, PRUNE_SLACK, SegmentNearest};
+pub use set::{
+    LINEAR_SCAN_MAX, Nearest, ObstacleSet, PRUNE_SLACK, PolylineNearest, SegmentNearest,
+};

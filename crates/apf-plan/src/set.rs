@@ -61,6 +61,19 @@ pub struct SegmentNearest {
     pub minimum: SegmentMinimum,
 }
 
+/// The obstacle nearest to a polyline of capsules, from [`ObstacleSet::polyline_minimum`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PolylineNearest {
+    /// The piece: `points[piece]`-`points[piece + 1]`.
+    pub piece: usize,
+    /// Index of the obstacle in the set's slice.
+    pub index: usize,
+    /// Its minimum along that piece, the capsule's radius subtracted from both the
+    /// minimum and its certified lower bound; `minimum.lower_bound` bounds every obstacle
+    /// along every piece.
+    pub minimum: SegmentMinimum,
+}
+
 /// A value as the queries rank it: NaN is `-inf`.
 fn rank(d: f64) -> f64 {
     if d.is_nan() { f64::NEG_INFINITY } else { d }
@@ -364,6 +377,105 @@ impl<'a> ObstacleSet<'a> {
             n.minimum.minimum -= radius;
             n
         })
+    }
+
+    /// The nearest obstacle to the polyline `points` (m) swept by a capsule of `radius`
+    /// (m): over every piece and every obstacle, the smallest certified segment minimum
+    /// less `radius`, ties to the first piece, then the lowest index. That is what
+    /// [`capsule_minimum`](Self::capsule_minimum) of every piece gives, the first piece
+    /// on a tie, and what the linear scan over pieces and obstacles gives; found in one
+    /// traversal of the tree, where a node is opened only when its box comes near enough
+    /// to the box of some piece, and an obstacle is minimised only along the pieces its
+    /// box comes near enough to. For whole-arm clearance: the arm's nearest obstacle and
+    /// link. `None` with fewer than two points or without obstacles.
+    #[must_use]
+    pub fn polyline_minimum(&self, points: &[DVec3], radius: f64) -> Option<PolylineNearest> {
+        if points.len() < 2 {
+            return None;
+        }
+        let pieces: Vec<Aabb> = points
+            .windows(2)
+            .map(|w| Aabb::around_segment(w[0], w[1]))
+            .collect();
+        let mut best: Option<PolylineNearest> = None;
+        // Obstacle `index` along every piece that its box (`None`: unknown) may bring
+        // within the best value.
+        let evaluate = |index: usize, bounds: Option<&Aabb>, best: &mut Option<PolylineNearest>| {
+            for (piece, w) in points.windows(2).enumerate() {
+                if let (Some(b), Some(current)) = (bounds, best.as_ref())
+                    && Self::lower_bound(&pieces[piece], b) - radius
+                        > rank(current.minimum.lower_bound)
+                {
+                    continue;
+                }
+                let mut m = segment_minimum(self.fields[index], w[0], w[1]);
+                m.lower_bound -= radius;
+                m.minimum -= radius;
+                let first = best.as_ref().is_none_or(|c| {
+                    match rank(m.lower_bound).total_cmp(&rank(c.minimum.lower_bound)) {
+                        Ordering::Less => true,
+                        Ordering::Equal => (piece, index) < (c.piece, c.index),
+                        Ordering::Greater => false,
+                    }
+                });
+                if first {
+                    *best = Some(PolylineNearest {
+                        piece,
+                        index,
+                        minimum: m,
+                    });
+                }
+            }
+        };
+        for &i in &self.direct {
+            evaluate(i, None, &mut best);
+        }
+        // A node waits under the bound of the whole polyline's box (one box distance); when
+        // it comes up, the smallest bound over the pieces' boxes decides whether it opens.
+        let whole = pieces[1..].iter().fold(pieces[0], |acc, b| acc.union(b));
+        let coarse = |b: &Aabb| Self::lower_bound(&whole, b) - radius;
+        let fine = |b: &Aabb| {
+            pieces
+                .iter()
+                .map(|p| Self::lower_bound(p, b))
+                .fold(f64::INFINITY, f64::min)
+                - radius
+        };
+        let beyond = |b: f64, best: &Option<PolylineNearest>| {
+            best.as_ref()
+                .is_some_and(|c| b > rank(c.minimum.lower_bound))
+        };
+        let mut queue = BinaryHeap::new();
+        for node in self.tree.root().children() {
+            queue.push(Queued {
+                bound: coarse(&aabb(&node.envelope())),
+                node,
+            });
+        }
+        // Each node is pushed once: the loop runs at most as many times as the tree has nodes.
+        while let Some(Queued { bound: b, node }) = queue.pop() {
+            if beyond(b, &best) {
+                break;
+            }
+            match node {
+                RTreeNode::Leaf(e) => evaluate(e.index, Some(&e.bounds), &mut best),
+                RTreeNode::Parent(p) => {
+                    if beyond(fine(&aabb(&node.envelope())), &best) {
+                        continue;
+                    }
+                    for child in p.children() {
+                        let cb = coarse(&aabb(&child.envelope()));
+                        if !beyond(cb, &best) {
+                            queue.push(Queued {
+                                bound: cb,
+                                node: child,
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        best
     }
 
     /// Smallest signed distance (m) from the polyline `path` (m) to any obstacle, sampled

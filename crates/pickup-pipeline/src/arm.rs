@@ -301,6 +301,18 @@ impl<'a> ArmModel<'a> {
         self.held
     }
 
+    /// The distance field of the obstacle with key `key` (its index in the file's list, as
+    /// a reading's [`Contact::Obstacle`] names it); `None` when no obstacle has that key.
+    #[must_use]
+    pub fn obstacle_of(&self, key: usize) -> Option<&'a dyn DistanceField> {
+        let i = if self.keys.get(key) == Some(&key) {
+            key
+        } else {
+            self.keys.iter().position(|&k| k == key)?
+        };
+        self.obstacles.get(i).copied()
+    }
+
     /// The same model where obstacle `i` is `obstacles[keys[i]]` of the file (when the
     /// file's list holds shapes that are not distance fields, such as the ground).
     ///
@@ -594,16 +606,23 @@ fn closest_on_pieces<'f>(
         .iter()
         .map(|p| p.abs().max_element())
         .fold(0.0, f64::max);
+    // NaN ranks as `-inf`, as in the index: nothing can be certified against it.
+    let rank = |d: f64| if d.is_nan() { f64::NEG_INFINITY } else { d };
     // (clearance, piece, obstacle) of the best pair so far.
     let mut best: Option<(f64, usize, usize)> = None;
     for (bound, i, o, field) in pairs {
         if best.is_some_and(|b| {
-            bound - b.0 > apf_plan::PRUNE_SLACK * (1.0 + scale + bound.abs() + inflate)
+            bound - rank(b.0) > apf_plan::PRUNE_SLACK * (1.0 + scale + bound.abs() + inflate)
         }) {
             break;
         }
         let d = segment_minimum(field, points[i], points[i + 1]).lower_bound - inflate;
-        if best.is_none_or(|b| d < b.0 || (d.total_cmp(&b.0).is_eq() && (i, o) < (b.1, b.2))) {
+        let first = best.is_none_or(|b| match rank(d).total_cmp(&rank(b.0)) {
+            std::cmp::Ordering::Less => true,
+            std::cmp::Ordering::Equal => (i, o) < (b.1, b.2),
+            std::cmp::Ordering::Greater => false,
+        });
+        if first {
             best = Some((d, i, o));
         }
     }
@@ -624,9 +643,10 @@ fn piece_lower_bound([f0, fm, f1]: [f64; 3], lh: f64) -> f64 {
     first.min(second)
 }
 
-/// [`closest_on_pieces`] through the obstacle index: per piece the obstacle with the
-/// smallest certified segment minimum ([`apf_plan::ObstacleSet::capsule_minimum`], equal to
-/// the scan's), the smallest over the pieces (the first piece on a tie, as the scan).
+/// [`closest_on_pieces`] through the obstacle index
+/// ([`apf_plan::ObstacleSet::polyline_minimum`], one traversal for the whole arm): the
+/// smallest certified segment minimum over pieces and obstacles, the first piece and then
+/// the first obstacle on a tie, as the scan.
 fn indexed_closest(
     index: &apf_plan::ObstacleSet<'_>,
     points: &[DVec3],
@@ -637,15 +657,9 @@ fn indexed_closest(
             .nearest(points[0])
             .map(|n| (n.distance - inflate, n.index, None));
     }
-    let mut best: Option<(f64, usize, Option<usize>)> = None;
-    for (i, w) in points.windows(2).enumerate() {
-        if let Some(n) = index.capsule_minimum(w[0], w[1], inflate)
-            && best.is_none_or(|b| n.minimum.lower_bound < b.0)
-        {
-            best = Some((n.minimum.lower_bound, n.index, Some(i)));
-        }
-    }
-    best
+    index
+        .polyline_minimum(points, inflate)
+        .map(|n| (n.minimum.lower_bound, n.index, Some(n.piece)))
 }
 
 /// Distance from `p` to the segment `a`-`b` (m).

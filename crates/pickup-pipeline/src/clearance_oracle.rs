@@ -21,7 +21,6 @@
 use std::cell::RefCell;
 use std::collections::HashMap;
 
-use apf_plan::DistanceField;
 use apf_plan::certify::segment_minimum;
 
 use glam::DVec3;
@@ -273,13 +272,21 @@ impl ArmClearance<'_> {
         let count = points.len();
         let mut x = q.to_vec();
         let mut moved = Vec::with_capacity(count);
-        if let Active::Arm(Contact::Obstacle { piece: Some(k), .. }) = active {
-            let Some((a, b)) = points.get(k).zip(points.get(k + 1)) else {
+        if let Active::Arm(Contact::Obstacle {
+            obstacle,
+            piece: Some(k),
+        }) = active
+        {
+            // The reading's own obstacle (the scan and the index name the same one).
+            let Some(((a, b), field)) = points
+                .get(k)
+                .zip(points.get(k + 1))
+                .zip(self.model.obstacle_of(obstacle))
+            else {
                 return false;
             };
-            let Some((field, fraction, at)) = closest_field(self.model.obstacles(), *a, *b) else {
-                return false;
-            };
+            let m = segment_minimum(field, *a, *b);
+            let (fraction, at) = (m.fraction, m.point);
             let normal = field.gradient(at);
             if !normal.is_finite() {
                 return false;
@@ -353,36 +360,6 @@ fn central_differences(q: &[f64], out: &mut [f64], reading: impl Fn(&[f64]) -> f
         x[j] = q[j];
         *o = (up - down) / (2.0 * step);
     }
-}
-
-/// The obstacle closest to the segment `a`-`b` (m), with the fraction along the segment
-/// and the point where its minimum lies; `None` without obstacles. Fields are minimised
-/// nearest Lipschitz bound first (`d(middle) - L |b - a| / 2`) and skipped once their bound
-/// cannot beat the best so far.
-fn closest_field<'f>(
-    fields: &[&'f dyn DistanceField],
-    a: DVec3,
-    b: DVec3,
-) -> Option<(&'f dyn DistanceField, f64, DVec3)> {
-    let half = 0.5 * (b - a).length();
-    let middle = a.lerp(b, 0.5);
-    let mut order: Vec<(f64, usize)> = fields
-        .iter()
-        .enumerate()
-        .map(|(i, f)| (f.distance(middle) - f.lipschitz() * half, i))
-        .collect();
-    order.sort_by(|x, y| x.0.total_cmp(&y.0));
-    let mut best: Option<(f64, usize, f64, DVec3)> = None;
-    for (bound, i) in order {
-        if best.is_some_and(|b| bound >= b.0) {
-            break;
-        }
-        let m = segment_minimum(fields[i], a, b);
-        if best.is_none_or(|b| m.minimum < b.0) {
-            best = Some((m.minimum, i, m.fraction, m.point));
-        }
-    }
-    best.map(|(_, i, fraction, point)| (fields[i], fraction, point))
 }
 
 impl ArmClearance<'_> {

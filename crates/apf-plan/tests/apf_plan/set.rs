@@ -147,6 +147,80 @@ fn segment_and_capsule_minimum_equal_the_linear_scan() {
     }
 }
 
+/// The polyline query against the plain scan of every (piece, obstacle) pair: the
+/// smallest capsule lower bound, ties to the first piece, then the lowest index. The
+/// polylines share vertices (a vertex nearest to an obstacle ties its two pieces), some
+/// have a zero-length piece, and the scenes hold identical obstacles.
+#[test]
+fn polyline_minimum_equals_the_scan_over_pieces_and_obstacles() {
+    let mut ties = 0;
+    for seed in 0..SCENES / 2 {
+        let boxes = scene(seed, 150 + 40 * seed as usize);
+        let obs: Vec<&dyn DistanceField> = boxes.iter().map(|b| b.as_ref()).collect();
+        let set = ObstacleSet::new(&obs);
+        let mut rng = ChaCha8Rng::seed_from_u64(4000 + seed);
+        for q in 0..QUERIES / 4 {
+            let mut points = vec![point(&mut rng, 1.2)];
+            for k in 0..2 + q % 5 {
+                let last = points[points.len() - 1];
+                // A repeated vertex now and then: a piece of zero length.
+                let step = if k == 1 && q % 7 == 0 {
+                    DVec3::ZERO
+                } else {
+                    point(&mut rng, 0.3)
+                };
+                points.push(last + step);
+            }
+            let radius = [0.0, 0.02, 0.05][q % 3];
+            let got = set.polyline_minimum(&points, radius).unwrap();
+            let mut want: Option<(f64, usize, usize)> = None;
+            let mut values = Vec::new();
+            for (piece, w) in points.windows(2).enumerate() {
+                for (i, o) in obs.iter().enumerate() {
+                    let v = segment_minimum(*o, w[0], w[1]).lower_bound - radius;
+                    values.push(v);
+                    if want.is_none_or(|(b, _, _)| v < b) {
+                        want = Some((v, piece, i));
+                    }
+                }
+            }
+            let (v, piece, i) = want.unwrap();
+            ties += values.iter().filter(|x| x.to_bits() == v.to_bits()).count() - 1;
+            assert_eq!(
+                (got.minimum.lower_bound.to_bits(), got.piece, got.index),
+                (v.to_bits(), piece, i),
+                "seed {seed}, query {q}: {got:?}"
+            );
+            let mut m = segment_minimum(obs[i], points[piece], points[piece + 1]);
+            m.lower_bound -= radius;
+            m.minimum -= radius;
+            assert_eq!(got.minimum, m);
+            // The same as the capsule query of every piece, the first piece on a tie.
+            let per_piece = points
+                .windows(2)
+                .map(|w| set.capsule_minimum(w[0], w[1], radius).unwrap())
+                .enumerate()
+                .fold(
+                    None::<(usize, apf_plan::SegmentNearest)>,
+                    |b, (k, n)| match b {
+                        Some((_, c)) if c.minimum.lower_bound <= n.minimum.lower_bound => b,
+                        _ => Some((k, n)),
+                    },
+                )
+                .unwrap();
+            assert_eq!((per_piece.0, per_piece.1.index), (piece, i));
+        }
+    }
+    assert!(ties > 0, "no tie met");
+    let obs: Vec<&dyn DistanceField> = Vec::new();
+    let empty = ObstacleSet::new(&obs);
+    assert!(
+        empty
+            .polyline_minimum(&[DVec3::ZERO, DVec3::X], 0.0)
+            .is_none()
+    );
+}
+
 #[test]
 fn empty_set_answers_nothing() {
     let set = ObstacleSet::new(&[]);
