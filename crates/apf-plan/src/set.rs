@@ -74,6 +74,15 @@ pub struct PolylineNearest {
     pub minimum: SegmentMinimum,
 }
 
+/// A lower bound (m) of an `L`-Lipschitz field along a piece from its values `[f0, fm, f1]`
+/// (m) at the start, the middle and the end, with `lh = L · half length` (m): on each half
+/// `(f_a + f_b - lh) / 2`, the smaller of the two; `-inf` on a NaN (and from an infinite
+/// `L`). No convexity assumed ([`crate::certify::piece_lower_bound`] adds it).
+fn lipschitz_piece_bound([f0, fm, f1]: [f64; 3], lh: f64) -> f64 {
+    let b = (0.5 * (f0 + fm - lh)).min(0.5 * (fm + f1 - lh));
+    if b.is_nan() { f64::NEG_INFINITY } else { b }
+}
+
 /// A value as the queries rank it: NaN is `-inf`.
 fn rank(d: f64) -> f64 {
     if d.is_nan() { f64::NEG_INFINITY } else { d }
@@ -142,6 +151,8 @@ pub struct ObstacleSet<'a> {
     /// Evaluated at every query, ascending: the unbounded fields, or every field of a set
     /// of at most [`LINEAR_SCAN_MAX`].
     direct: Vec<usize>,
+    /// The valid box of every field of `direct` (`None` for an unbounded one), in its order.
+    direct_bounds: Vec<Option<Aabb>>,
     unbounded: Vec<usize>,
     lipschitz: f64,
 }
@@ -178,10 +189,15 @@ impl<'a> ObstacleSet<'a> {
         } else {
             (RTree::bulk_load(entries), unbounded.clone())
         };
+        let direct_bounds = direct
+            .iter()
+            .map(|&i| fields[i].bounds().filter(Aabb::is_valid))
+            .collect();
         Self {
             fields,
             tree,
             direct,
+            direct_bounds,
             unbounded,
             lipschitz,
         }
@@ -381,70 +397,93 @@ impl<'a> ObstacleSet<'a> {
 
     /// The nearest obstacle to the polyline `points` (m) swept by a capsule of `radius`
     /// (m): over every piece and every obstacle, the smallest certified segment minimum
-    /// less `radius`, ties to the first piece, then the lowest index. That is what
-    /// [`capsule_minimum`](Self::capsule_minimum) of every piece gives, the first piece
-    /// on a tie, and what the linear scan over pieces and obstacles gives; found in one
-    /// traversal of the tree, where a node is opened only when its box comes near enough
-    /// to the box of some piece, and an obstacle is minimised only along the pieces its
-    /// box comes near enough to. For whole-arm clearance: the arm's nearest obstacle and
-    /// link. `None` with fewer than two points or without obstacles.
+    /// ([`segment_minimum`]) less `radius`, ties to the first piece, then the lowest index.
+    /// That is what [`capsule_minimum`](Self::capsule_minimum) of every piece gives, the
+    /// first piece on a tie, and what the linear scan over pieces and obstacles gives. For
+    /// whole-arm clearance: the arm's nearest obstacle and link. `None` with fewer than two
+    /// points or without obstacles.
+    ///
+    /// Two phases. First the obstacles come up nearest box first (the tree's nodes under
+    /// the whole polyline's box, opened under the pieces' own boxes; the fields outside the
+    /// tree sorted by their boxes), and each piece whose box comes near enough gets a
+    /// Lipschitz bound from the distances at its ends and middle (on each half,
+    /// `(f_a + f_b - L h) / 2` with `h` the half's length; no convexity assumed: a union of
+    /// shapes is not convex); those distances also bound the answer from above, and an obstacle or piece
+    /// whose box is beyond that upper bound is passed over. Then the pairs are minimised
+    /// exactly, smallest bound first, until a bound is beyond the best value.
     #[must_use]
     pub fn polyline_minimum(&self, points: &[DVec3], radius: f64) -> Option<PolylineNearest> {
         if points.len() < 2 {
             return None;
         }
-        let pieces: Vec<Aabb> = points
-            .windows(2)
-            .map(|w| Aabb::around_segment(w[0], w[1]))
-            .collect();
-        let mut best: Option<PolylineNearest> = None;
-        // Obstacle `index` along every piece that its box (`None`: unknown) may bring
-        // within the best value.
-        let evaluate = |index: usize, bounds: Option<&Aabb>, best: &mut Option<PolylineNearest>| {
+        let piece_box = |k: usize| Aabb::around_segment(points[k], points[k + 1]);
+        let scale = points
+            .iter()
+            .map(|p| p.abs().max_element())
+            .fold(0.0, f64::max);
+        // Above the smallest value: the least distance (less `radius`) met at a point.
+        let mut upper = f64::INFINITY;
+        // (bound, piece, obstacle) of every pair that can still win.
+        let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+        let mut at: Vec<Option<f64>> = vec![None; points.len()];
+        let mut gather = |index: usize, bounds: Option<&Aabb>, upper: &mut f64| {
+            let field = self.fields[index];
+            let lipschitz = field.lipschitz();
+            at.iter_mut().for_each(|d| *d = None);
             for (piece, w) in points.windows(2).enumerate() {
-                if let (Some(b), Some(current)) = (bounds, best.as_ref())
-                    && Self::lower_bound(&pieces[piece], b) - radius
-                        > rank(current.minimum.lower_bound)
+                if let Some(b) = bounds
+                    && Self::lower_bound(&piece_box(piece), b) - radius > *upper
                 {
                     continue;
                 }
-                let mut m = segment_minimum(self.fields[index], w[0], w[1]);
-                m.lower_bound -= radius;
-                m.minimum -= radius;
-                let first = best.as_ref().is_none_or(|c| {
-                    match rank(m.lower_bound).total_cmp(&rank(c.minimum.lower_bound)) {
-                        Ordering::Less => true,
-                        Ordering::Equal => (piece, index) < (c.piece, c.index),
-                        Ordering::Greater => false,
+                let mut end = |k: usize| *at[k].get_or_insert_with(|| field.distance(points[k]));
+                let (f0, f1) = (end(piece), end(piece + 1));
+                let fm = field.distance(w[0].lerp(w[1], 0.5));
+                for f in [f0, fm, f1] {
+                    if f - radius < *upper {
+                        *upper = f - radius;
                     }
-                });
-                if first {
-                    *best = Some(PolylineNearest {
-                        piece,
-                        index,
-                        minimum: m,
-                    });
                 }
+                let bound =
+                    lipschitz_piece_bound([f0, fm, f1], lipschitz * 0.5 * (w[1] - w[0]).length());
+                let bound = if bound == f64::NEG_INFINITY {
+                    bound
+                } else {
+                    bound - PRUNE_SLACK * (1.0 + scale + bound.abs())
+                };
+                pairs.push((bound - radius, piece, index));
             }
         };
-        for &i in &self.direct {
-            evaluate(i, None, &mut best);
-        }
         // A node waits under the bound of the whole polyline's box (one box distance); when
         // it comes up, the smallest bound over the pieces' boxes decides whether it opens.
-        let whole = pieces[1..].iter().fold(pieces[0], |acc, b| acc.union(b));
+        let whole = points[1..]
+            .iter()
+            .fold(Aabb::point(points[0]), |acc, &p| acc.union(&Aabb::point(p)));
         let coarse = |b: &Aabb| Self::lower_bound(&whole, b) - radius;
         let fine = |b: &Aabb| {
-            pieces
-                .iter()
-                .map(|p| Self::lower_bound(p, b))
+            (0..points.len() - 1)
+                .map(|k| Self::lower_bound(&piece_box(k), b))
                 .fold(f64::INFINITY, f64::min)
                 - radius
         };
-        let beyond = |b: f64, best: &Option<PolylineNearest>| {
-            best.as_ref()
-                .is_some_and(|c| b > rank(c.minimum.lower_bound))
-        };
+        // The fields outside the tree (all of a small set), nearest box first.
+        if let ([i], [bounds]) = (self.direct.as_slice(), self.direct_bounds.as_slice()) {
+            gather(*i, bounds.as_ref(), &mut upper);
+        } else {
+            let mut direct: Vec<(f64, usize, Option<&Aabb>)> = self
+                .direct
+                .iter()
+                .zip(&self.direct_bounds)
+                .map(|(&i, b)| (b.as_ref().map_or(f64::NEG_INFINITY, coarse), i, b.as_ref()))
+                .collect();
+            direct.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+            for (b, i, bounds) in direct {
+                if b > upper {
+                    break;
+                }
+                gather(i, bounds, &mut upper);
+            }
+        }
         let mut queue = BinaryHeap::new();
         for node in self.tree.root().children() {
             queue.push(Queued {
@@ -454,18 +493,18 @@ impl<'a> ObstacleSet<'a> {
         }
         // Each node is pushed once: the loop runs at most as many times as the tree has nodes.
         while let Some(Queued { bound: b, node }) = queue.pop() {
-            if beyond(b, &best) {
+            if b > upper {
                 break;
             }
             match node {
-                RTreeNode::Leaf(e) => evaluate(e.index, Some(&e.bounds), &mut best),
+                RTreeNode::Leaf(e) => gather(e.index, Some(&e.bounds), &mut upper),
                 RTreeNode::Parent(p) => {
-                    if beyond(fine(&aabb(&node.envelope())), &best) {
+                    if fine(&aabb(&node.envelope())) > upper {
                         continue;
                     }
                     for child in p.children() {
                         let cb = coarse(&aabb(&child.envelope()));
-                        if !beyond(cb, &best) {
+                        if cb <= upper {
                             queue.push(Queued {
                                 bound: cb,
                                 node: child,
@@ -473,6 +512,33 @@ impl<'a> ObstacleSet<'a> {
                         }
                     }
                 }
+            }
+        }
+        pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+        let mut best: Option<PolylineNearest> = None;
+        for (bound, piece, index) in pairs {
+            if best
+                .as_ref()
+                .is_some_and(|c| bound > rank(c.minimum.lower_bound))
+            {
+                break;
+            }
+            let mut m = segment_minimum(self.fields[index], points[piece], points[piece + 1]);
+            m.lower_bound -= radius;
+            m.minimum -= radius;
+            let first = best.as_ref().is_none_or(|c| {
+                match rank(m.lower_bound).total_cmp(&rank(c.minimum.lower_bound)) {
+                    Ordering::Less => true,
+                    Ordering::Equal => (piece, index) < (c.piece, c.index),
+                    Ordering::Greater => false,
+                }
+            });
+            if first {
+                best = Some(PolylineNearest {
+                    piece,
+                    index,
+                    minimum: m,
+                });
             }
         }
         best

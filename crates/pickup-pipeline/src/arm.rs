@@ -45,7 +45,7 @@
 //! at most twice as fast as one point moves).
 
 use apf_plan::DistanceField;
-use apf_plan::certify::segment_minimum;
+use apf_plan::certify::{piece_lower_bound, segment_minimum};
 use dh_kin::{Chain, Elbow, KinError, PitchYawArm, PitchYawTarget, Shoulder};
 use glam::DVec3;
 
@@ -177,9 +177,10 @@ impl HeldTool {
 pub struct ArmModel<'a> {
     chain: &'a Chain,
     obstacles: &'a [&'a dyn DistanceField],
-    /// The obstacles behind an R*-tree, used when there are more than
-    /// [`apf_plan::LINEAR_SCAN_MAX`] (the same readings as the scan, found without visiting
-    /// every obstacle); `None` for small scenes, which are scanned.
+    /// The obstacles as an [`apf_plan::ObstacleSet`] (an R*-tree above
+    /// [`apf_plan::LINEAR_SCAN_MAX`], their boxes below), which every reading goes through:
+    /// the same readings as the scan (`closest_on_pieces`), found without minimising every
+    /// obstacle along every piece. `None` only in the tests that compare it with the scan.
     index: Option<std::rc::Rc<apf_plan::ObstacleSet<'a>>>,
     keys: Vec<usize>,
     ground: Option<Ground>,
@@ -273,8 +274,7 @@ impl<'a> ArmModel<'a> {
                 }
             }
         }
-        let index = (obstacles.len() > apf_plan::LINEAR_SCAN_MAX)
-            .then(|| std::rc::Rc::new(apf_plan::ObstacleSet::new(obstacles)));
+        let index = Some(std::rc::Rc::new(apf_plan::ObstacleSet::new(obstacles)));
         Ok(Self {
             chain,
             obstacles,
@@ -392,10 +392,10 @@ impl<'a> ArmModel<'a> {
     /// radius (m); `None` without obstacles.
     ///
     /// Each piece-obstacle pair is minimised exactly ([`segment_minimum`]: a closed form, or
-    /// golden section for convex fields). A
-    /// pair whose lower bound from the distances at its ends and middle (Lipschitz and
-    /// convexity, see `piece_lower_bound`) cannot beat the best so far is skipped; pairs are
-    /// visited nearest bound first.
+    /// golden section for convex fields), through the obstacle set
+    /// ([`apf_plan::ObstacleSet::polyline_minimum`]): a pair whose boxes are farther apart
+    /// than the best value so far is skipped; the smallest value wins, the first piece and
+    /// then the first obstacle on a tie.
     #[must_use]
     pub fn obstacle_reading(&self, points: &[DVec3]) -> Option<ArmReading> {
         if let Some(index) = &self.index {
@@ -424,9 +424,9 @@ impl<'a> ArmModel<'a> {
     }
 
     /// Distance (m) of the point `p` (the tool tip, no link radius) to the nearest obstacle,
-    /// with that obstacle's key (`piece` is `None`); `None` without obstacles. Uses the index
-    /// above [`apf_plan::LINEAR_SCAN_MAX`] obstacles, the same reading as the scan (the first
-    /// obstacle on a tie).
+    /// with that obstacle's key (`piece` is `None`); `None` without obstacles. Through the
+    /// obstacle set ([`apf_plan::ObstacleSet::nearest`]), the same reading as the scan (the
+    /// first obstacle on a tie).
     #[must_use]
     pub fn point_reading(&self, p: DVec3) -> Option<ArmReading> {
         let nearest = match &self.index {
@@ -627,20 +627,6 @@ fn closest_on_pieces<'f>(
         }
     }
     best.map(|(d, i, o)| (d, o, Some(i)))
-}
-
-/// Lower bound of a convex, `L`-Lipschitz function along a piece from its values `[f0, fm,
-/// f1]` at the start, the middle and the end, with `lh = L · half length`: on each half the
-/// larger of the Lipschitz bound (`(f0 + fm - lh) / 2` on the first) and the convexity bound
-/// (the chord through the middle and the far end, extended: `min(fm, 2 fm - f1)` on the
-/// first); the smaller over the halves. A NaN value gives `-inf`.
-fn piece_lower_bound([f0, fm, f1]: [f64; 3], lh: f64) -> f64 {
-    if f0.is_nan() || fm.is_nan() || f1.is_nan() {
-        return f64::NEG_INFINITY;
-    }
-    let first = (0.5 * (f0 + fm - lh)).max(fm.min(2.0 * fm - f1));
-    let second = (0.5 * (fm + f1 - lh)).max(fm.min(2.0 * fm - f0));
-    first.min(second)
 }
 
 /// [`closest_on_pieces`] through the obstacle index
@@ -1030,46 +1016,6 @@ mod tests {
         z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
         (z ^ (z >> 31)) as f64 / 2f64.powi(64)
-    }
-
-    #[test]
-    fn piece_lower_bound_never_exceeds_the_densely_sampled_minimum() {
-        let sphere = Sphere::new(DVec3::new(0.1, 0.0, 0.2), 0.05).unwrap();
-        let pole = Cylinder::new(DVec3::new(0.2, 0.1, 0.2), 0.02, 0.4).unwrap();
-        let block = Cuboid::new(DVec3::new(0.0, 0.2, 0.3), DVec3::new(0.03, 0.04, 0.05)).unwrap();
-        let fields: [&dyn DistanceField; 3] = [&sphere, &pole, &block];
-        let mut state = 7;
-        let mut tight = 0;
-        for case in 0..3000 {
-            let field = fields[case % 3];
-            let mut point = || {
-                DVec3::new(unit(&mut state), unit(&mut state), unit(&mut state)) * 0.6
-                    - DVec3::splat(0.2)
-            };
-            let (a, b) = (point(), point());
-            let values = [
-                field.distance(a),
-                field.distance(a.lerp(b, 0.5)),
-                field.distance(b),
-            ];
-            let bound = piece_lower_bound(values, field.lipschitz() * 0.5 * (b - a).length());
-            let dense = (0..=2000)
-                .map(|k| field.distance(a.lerp(b, f64::from(k) / 2000.0)))
-                .fold(f64::INFINITY, f64::min);
-            assert!(
-                bound <= dense + 1e-12,
-                "case {case}: bound {bound} > {dense}"
-            );
-            // Never looser than the midpoint's Lipschitz bound it replaced.
-            let midpoint = values[1] - field.lipschitz() * 0.5 * (b - a).length();
-            assert!(
-                bound >= midpoint - 1e-12,
-                "case {case}: {bound} < {midpoint}"
-            );
-            tight += usize::from(bound > midpoint + 1e-3);
-        }
-        assert!(tight > 1000, "{tight} of 3000 tighter by 1 mm");
-        assert!(piece_lower_bound([1.0, f64::NAN, 1.0], 0.1).is_infinite());
     }
 
     /// Above `LINEAR_SCAN_MAX` obstacles the readings come from the index: the same value

@@ -6,7 +6,7 @@ use std::convert::Infallible;
 
 use apf_plan::certify::{
     EXACT_SLACK, GOLDEN_ITERATIONS, IntervalSpec, MAX_BISECTION_DEPTH, MAX_DEPTH_CAP, Reading,
-    Sample, certify_interval, certify_segment, segment_minimum,
+    Sample, certify_interval, certify_segment, piece_lower_bound, segment_minimum,
 };
 use apf_plan::{Capsule, Cuboid, Cylinder, DistanceField, Ground, Sphere, Union};
 use glam::DVec3;
@@ -920,4 +920,50 @@ fn rrt_star_edge_check_uses_the_field_lipschitz_constant() {
     let fooled = plan(&SteepClaimingOne(sphere));
     assert!(fooled.status.is_reached());
     assert!(dense_minimum(&Steep(sphere), start, goal) < 0.5);
+}
+
+/// The three-value piece bound is never above the densely sampled minimum, never looser
+/// than the midpoint's Lipschitz bound, often tighter, and `-inf` on a NaN.
+#[test]
+fn piece_lower_bound_never_exceeds_the_densely_sampled_minimum() {
+    let sphere = Sphere::new(DVec3::new(0.1, 0.0, 0.2), 0.05).unwrap();
+    let pole = Cylinder::new(DVec3::new(0.2, 0.1, 0.2), 0.02, 0.4).unwrap();
+    let block = Cuboid::new(DVec3::new(0.0, 0.2, 0.3), DVec3::new(0.03, 0.04, 0.05)).unwrap();
+    let fields: [&dyn DistanceField; 3] = [&sphere, &pole, &block];
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut tight = 0;
+    for case in 0..3000 {
+        let field = fields[case % 3];
+        let mut point = || {
+            DVec3::new(
+                test_support::unit_f64(rng.next_u64()),
+                test_support::unit_f64(rng.next_u64()),
+                test_support::unit_f64(rng.next_u64()),
+            ) * 0.6
+                - DVec3::splat(0.2)
+        };
+        let (a, b) = (point(), point());
+        let values = [
+            field.distance(a),
+            field.distance(a.lerp(b, 0.5)),
+            field.distance(b),
+        ];
+        let bound = piece_lower_bound(values, field.lipschitz() * 0.5 * (b - a).length());
+        let dense = (0..=2000)
+            .map(|k| field.distance(a.lerp(b, f64::from(k) / 2000.0)))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            bound <= dense + 1e-12,
+            "case {case}: bound {bound} > {dense}"
+        );
+        // Never looser than the midpoint's Lipschitz bound.
+        let midpoint = values[1] - field.lipschitz() * 0.5 * (b - a).length();
+        assert!(
+            bound >= midpoint - 1e-12,
+            "case {case}: {bound} < {midpoint}"
+        );
+        tight += usize::from(bound > midpoint + 1e-3);
+    }
+    assert!(tight > 1000, "{tight} of 3000 tighter by 1 mm");
+    assert!(piece_lower_bound([1.0, f64::NAN, 1.0], 0.1).is_infinite());
 }

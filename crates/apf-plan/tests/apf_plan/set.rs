@@ -148,14 +148,20 @@ fn segment_and_capsule_minimum_equal_the_linear_scan() {
 }
 
 /// The polyline query against the plain scan of every (piece, obstacle) pair: the
-/// smallest capsule lower bound, ties to the first piece, then the lowest index. The
-/// polylines share vertices (a vertex nearest to an obstacle ties its two pieces), some
+/// smallest capsule lower bound, ties to the first piece, then the lowest index, on small
+/// sets (scanned box by box) and large ones (the tree). The polylines share vertices (a vertex nearest to an obstacle ties its two pieces), some
 /// have a zero-length piece, and the scenes hold identical obstacles.
 #[test]
 fn polyline_minimum_equals_the_scan_over_pieces_and_obstacles() {
     let mut ties = 0;
-    for seed in 0..SCENES / 2 {
-        let boxes = scene(seed, 150 + 40 * seed as usize);
+    for seed in 0..SCENES {
+        // Small sets (no tree: every field by its box) and large ones (the tree).
+        let n = if seed % 2 == 0 {
+            5 + 9 * seed as usize
+        } else {
+            150 + 40 * seed as usize
+        };
+        let boxes = scene(seed, n);
         let obs: Vec<&dyn DistanceField> = boxes.iter().map(|b| b.as_ref()).collect();
         let set = ObstacleSet::new(&obs);
         let mut rng = ChaCha8Rng::seed_from_u64(4000 + seed);
