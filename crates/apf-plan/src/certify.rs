@@ -106,21 +106,27 @@ pub fn segment_minimum(field: &dyn DistanceField, a: DVec3, b: DVec3) -> Segment
 /// more than the golden-section search leaves (`3e-13 · L · length`).
 pub const EXACT_SLACK: f64 = 1e-12;
 
-/// A lower bound (m) of a convex, `L`-Lipschitz field along a piece from its values `[f0,
-/// fm, f1]` (m) at the start, the middle and the end, with `lh = L · half length` (m): on
-/// each half the larger of the Lipschitz bound (`(f0 + fm - lh) / 2` on the first) and the
-/// convexity bound (the chord through the middle and the far end, extended: `min(fm, 2 fm -
-/// f1)` on the first); the smaller over the halves. A NaN value gives `-inf`. Cheaper than
-/// [`segment_minimum`] (three distances, shared between pieces that meet), so a search over
-/// many pieces and fields minimises only the pairs whose bound can still win.
+/// A lower bound (m) of an `L`-Lipschitz field along a piece from its values `[f0, fm, f1]`
+/// (m) at the start, the middle and the end, with `lh = L · half length` (m): on each half
+/// the Lipschitz bound (`(f0 + fm - lh) / 2` on the first) and, for a `convex` field
+/// ([`DistanceField::convex`]), the larger of it and the convexity bound (the chord through
+/// the middle and the far end, extended: `min(fm, 2 fm - f1)` on the first); the smaller
+/// over the halves. A NaN gives `-inf`. Cheaper than [`segment_minimum`] (three distances,
+/// shared between pieces that meet), so a search over many pieces and fields minimises
+/// only the pairs whose bound can still win.
 #[must_use]
-pub fn piece_lower_bound([f0, fm, f1]: [f64; 3], lh: f64) -> f64 {
-    if f0.is_nan() || fm.is_nan() || f1.is_nan() {
-        return f64::NEG_INFINITY;
+pub fn piece_lower_bound([f0, fm, f1]: [f64; 3], lh: f64, convex: bool) -> f64 {
+    let (mut first, mut second) = (0.5 * (f0 + fm - lh), 0.5 * (fm + f1 - lh));
+    if convex {
+        first = first.max(fm.min(2.0 * fm - f1));
+        second = second.max(fm.min(2.0 * fm - f0));
     }
-    let first = (0.5 * (f0 + fm - lh)).max(fm.min(2.0 * fm - f1));
-    let second = (0.5 * (fm + f1 - lh)).max(fm.min(2.0 * fm - f0));
-    first.min(second)
+    let b = first.min(second);
+    if b.is_nan() || f0.is_nan() || fm.is_nan() || f1.is_nan() {
+        f64::NEG_INFINITY
+    } else {
+        b
+    }
 }
 
 /// [`segment_minimum`] by golden-section search alone.

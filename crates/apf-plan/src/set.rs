@@ -74,15 +74,6 @@ pub struct PolylineNearest {
     pub minimum: SegmentMinimum,
 }
 
-/// A lower bound (m) of an `L`-Lipschitz field along a piece from its values `[f0, fm, f1]`
-/// (m) at the start, the middle and the end, with `lh = L · half length` (m): on each half
-/// `(f_a + f_b - lh) / 2`, the smaller of the two; `-inf` on a NaN (and from an infinite
-/// `L`). No convexity assumed ([`crate::certify::piece_lower_bound`] adds it).
-fn lipschitz_piece_bound([f0, fm, f1]: [f64; 3], lh: f64) -> f64 {
-    let b = (0.5 * (f0 + fm - lh)).min(0.5 * (fm + f1 - lh));
-    if b.is_nan() { f64::NEG_INFINITY } else { b }
-}
-
 /// A value as the queries rank it: NaN is `-inf`.
 fn rank(d: f64) -> f64 {
     if d.is_nan() { f64::NEG_INFINITY } else { d }
@@ -406,9 +397,9 @@ impl<'a> ObstacleSet<'a> {
     /// Two phases. First the obstacles come up nearest box first (the tree's nodes under
     /// the whole polyline's box, opened under the pieces' own boxes; the fields outside the
     /// tree sorted by their boxes), and each piece whose box comes near enough gets a
-    /// Lipschitz bound from the distances at its ends and middle (on each half,
-    /// `(f_a + f_b - L h) / 2` with `h` the half's length; no convexity assumed: a union of
-    /// shapes is not convex); those distances also bound the answer from above, and an obstacle or piece
+    /// bound from the distances at its ends and middle
+    /// ([`piece_lower_bound`](crate::certify::piece_lower_bound), by convexity only for a
+    /// [convex](DistanceField::convex) field); those distances also bound the answer from above, and an obstacle or piece
     /// whose box is beyond that upper bound is passed over. Then the pairs are minimised
     /// exactly, smallest bound first, until a bound is beyond the best value.
     #[must_use]
@@ -444,8 +435,8 @@ impl<'a> ObstacleSet<'a> {
                         *upper = f - radius;
                     }
                 }
-                let bound =
-                    lipschitz_piece_bound([f0, fm, f1], lipschitz * 0.5 * (w[1] - w[0]).length());
+                let lh = lipschitz * 0.5 * (w[1] - w[0]).length();
+                let bound = crate::certify::piece_lower_bound([f0, fm, f1], lh, field.convex());
                 let bound = if bound == f64::NEG_INFINITY {
                     bound
                 } else {

@@ -594,6 +594,7 @@ fn closest_on_pieces<'f>(
             let bound = piece_lower_bound(
                 [at_points[i], mid, at_points[i + 1]],
                 field.lipschitz() * half,
+                field.convex(),
             );
             pairs.push((bound - inflate, i, o, field));
         }

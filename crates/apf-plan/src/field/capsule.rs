@@ -62,6 +62,11 @@ impl Capsule {
 }
 
 impl DistanceField for Capsule {
+    /// The signed distance of a convex shape.
+    fn convex(&self) -> bool {
+        true
+    }
+
     fn distance(&self, p: DVec3) -> f64 {
         self.offset(p).length() - self.radius
     }

@@ -52,6 +52,11 @@ impl Cuboid {
 }
 
 impl DistanceField for Cuboid {
+    /// The signed distance of a convex shape.
+    fn convex(&self) -> bool {
+        true
+    }
+
     fn distance(&self, p: DVec3) -> f64 {
         let q = (p - self.center).abs() - self.half_extents;
         q.max(DVec3::ZERO).length() + q.max_element().min(0.0)

@@ -63,6 +63,11 @@ impl Cylinder {
 }
 
 impl DistanceField for Cylinder {
+    /// The signed distance of a convex shape.
+    fn convex(&self) -> bool {
+        true
+    }
+
     fn distance(&self, p: DVec3) -> f64 {
         let (q, _, _) = self.parts(p);
         q.x.max(q.y).min(0.0) + q.max(DVec2::ZERO).length()

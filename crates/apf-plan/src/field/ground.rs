@@ -35,6 +35,11 @@ impl Ground {
 }
 
 impl DistanceField for Ground {
+    /// The signed distance of a convex shape.
+    fn convex(&self) -> bool {
+        true
+    }
+
     fn distance(&self, p: DVec3) -> f64 {
         p.z - self.height
     }

@@ -98,6 +98,15 @@ pub trait DistanceField {
         1.0
     }
 
+    /// Whether [`distance`](Self::distance) is a convex function of the point: true for
+    /// the signed distance of a convex shape (every primitive here), false (the default)
+    /// for a [`Union`] or any field not known to be. Searches along a segment may then
+    /// bound its minimum by convexity ([`crate::certify::piece_lower_bound`]); a field
+    /// that claims it wrongly makes those bounds unsound.
+    fn convex(&self) -> bool {
+        false
+    }
+
     /// The exact minimum of [`distance`](Self::distance) along the segment `a`-`b` (m,
     /// world frame), where the shape has a closed form for it: `(minimum, fraction)`, the
     /// value (m) and where it is attained (fraction of the way from `a` to `b`, in
@@ -140,6 +149,9 @@ impl<T: DistanceField + ?Sized> DistanceField for &T {
     fn lipschitz(&self) -> f64 {
         (**self).lipschitz()
     }
+    fn convex(&self) -> bool {
+        (**self).convex()
+    }
     fn bounds(&self) -> Option<Aabb> {
         (**self).bounds()
     }
@@ -160,6 +172,9 @@ impl<T: DistanceField + ?Sized> DistanceField for Box<T> {
     }
     fn lipschitz(&self) -> f64 {
         (**self).lipschitz()
+    }
+    fn convex(&self) -> bool {
+        (**self).convex()
     }
     fn bounds(&self) -> Option<Aabb> {
         (**self).bounds()

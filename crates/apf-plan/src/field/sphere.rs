@@ -40,6 +40,11 @@ impl Sphere {
 }
 
 impl DistanceField for Sphere {
+    /// The signed distance of a convex shape.
+    fn convex(&self) -> bool {
+        true
+    }
+
     fn distance(&self, p: DVec3) -> f64 {
         (p - self.center).length() - self.radius
     }

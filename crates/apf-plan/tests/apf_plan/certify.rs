@@ -948,7 +948,7 @@ fn piece_lower_bound_never_exceeds_the_densely_sampled_minimum() {
             field.distance(a.lerp(b, 0.5)),
             field.distance(b),
         ];
-        let bound = piece_lower_bound(values, field.lipschitz() * 0.5 * (b - a).length());
+        let bound = piece_lower_bound(values, field.lipschitz() * 0.5 * (b - a).length(), true);
         let dense = (0..=2000)
             .map(|k| field.distance(a.lerp(b, f64::from(k) / 2000.0)))
             .fold(f64::INFINITY, f64::min);
@@ -965,5 +965,6 @@ fn piece_lower_bound_never_exceeds_the_densely_sampled_minimum() {
         tight += usize::from(bound > midpoint + 1e-3);
     }
     assert!(tight > 1000, "{tight} of 3000 tighter by 1 mm");
-    assert!(piece_lower_bound([1.0, f64::NAN, 1.0], 0.1).is_infinite());
+    assert!(piece_lower_bound([1.0, f64::NAN, 1.0], 0.1, true).is_infinite());
+    assert!(piece_lower_bound([1.0, f64::NAN, 1.0], 0.1, false).is_infinite());
 }

@@ -1,6 +1,6 @@
 //! Distance fields: analytic gradients against finite differences, signs, forwarding.
 
-use apf_plan::{Capsule, Cuboid, Cylinder, DistanceField, FD_STEP, Sphere, Union};
+use apf_plan::{Capsule, Cuboid, Cylinder, DistanceField, FD_STEP, Ground, Sphere, Union};
 use glam::DVec3;
 use proptest::prelude::*;
 
@@ -139,4 +139,42 @@ fn references_and_boxes_forward() {
         assert!((f.core_distance(p) - 2.0).abs() < 1e-15);
         assert!((f.gradient(p) - DVec3::Y).length() < 1e-15);
     }
+}
+
+/// Every primitive that claims [`DistanceField::convex`] is midpoint-convex along random
+/// segments (inside and outside), and a union of two spheres, which does not claim it, is
+/// not: the claim is what lets a search bound a segment's minimum by its chord.
+#[test]
+fn the_primitives_that_claim_convexity_are_convex_and_a_union_is_not() {
+    use rand_chacha::ChaCha8Rng;
+    use rand_core::{RngCore, SeedableRng};
+    let fields: Vec<Box<dyn DistanceField>> = vec![
+        Box::new(Sphere::new(DVec3::new(0.1, 0.0, 0.2), 0.15).unwrap()),
+        Box::new(Cylinder::new(DVec3::new(-0.1, 0.1, 0.0), 0.1, 0.4).unwrap()),
+        Box::new(Cuboid::new(DVec3::new(0.0, -0.2, 0.1), DVec3::new(0.2, 0.05, 0.1)).unwrap()),
+        Box::new(
+            Capsule::new(DVec3::new(-0.2, 0.0, 0.0), DVec3::new(0.2, 0.1, 0.3), 0.05).unwrap(),
+        ),
+        Box::new(Ground::new(-0.1).unwrap()),
+    ];
+    let mut rng = ChaCha8Rng::seed_from_u64(17);
+    let mut u = || test_support::unit_f64(rng.next_u64()) - 0.5;
+    for f in &fields {
+        assert!(f.convex());
+        for _ in 0..4000 {
+            let a = DVec3::new(u(), u(), u());
+            let b = DVec3::new(u(), u(), u());
+            let t = u() + 0.5;
+            let chord = (1.0 - t) * f.distance(a) + t * f.distance(b);
+            assert!(f.distance(a.lerp(b, t)) <= chord + 1e-12, "{a} {b} {t}");
+        }
+    }
+    let pair = Union::new(vec![
+        Box::new(Sphere::new(DVec3::new(-0.3, 0.0, 0.0), 0.1).unwrap()),
+        Box::new(Sphere::new(DVec3::new(0.3, 0.0, 0.0), 0.1).unwrap()),
+    ])
+    .unwrap();
+    assert!(!pair.convex());
+    let (a, b) = (DVec3::new(-0.3, 0.0, 0.0), DVec3::new(0.3, 0.0, 0.0));
+    assert!(pair.distance(a.lerp(b, 0.5)) > 0.5 * (pair.distance(a) + pair.distance(b)));
 }
