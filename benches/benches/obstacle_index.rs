@@ -1,10 +1,13 @@
 #![allow(missing_docs)]
-//! Criterion benches of apf-plan's obstacle index (`ObstacleSet`): building it, and the
-//! nearest-distance query against the linear scan over the same fields, for 1 to 10 000
-//! random spheres and poles (`pickup_benches::scan_scene`).
+//! Criterion benches of apf-plan's obstacle index (`ObstacleSet`): building it, the
+//! nearest-distance query against the linear scan over the same fields, and the whole-arm
+//! query (`polyline_minimum` over a 6-point polyline of capsules) against one
+//! `capsule_minimum` per piece and against the scan of every piece-obstacle pair, for 1 to
+//! 10 000 random spheres and poles (`pickup_benches::scan_scene`).
 
 use std::hint::black_box;
 
+use apf_plan::certify::segment_minimum;
 use apf_plan::{DistanceField, ObstacleSet};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use glam::DVec3;
@@ -18,6 +21,75 @@ fn queries() -> Vec<DVec3> {
     (0..64)
         .map(|k| DVec3::new(k as f64 * 0.01 - 0.32, (k % 8) as f64 * 0.02, 0.3))
         .collect()
+}
+
+/// Arm-like polylines: 16 zig-zags of 6 points through the scene's middle (deterministic).
+fn polylines() -> Vec<Vec<DVec3>> {
+    (0..16)
+        .map(|k| {
+            let base = DVec3::new(k as f64 * 0.04 - 0.32, (k % 4) as f64 * 0.05 - 0.1, 0.0);
+            (0..6)
+                .map(|j| base + DVec3::new(0.06 * j as f64, 0.04 * (j % 2) as f64, 0.1 * j as f64))
+                .collect()
+        })
+        .collect()
+}
+
+fn polyline(c: &mut Criterion) {
+    let (start, goal) = (DVec3::new(-0.15, -0.1, 0.3), DVec3::new(0.15, 0.1, 0.3));
+    let arms = polylines();
+    let radius = 0.02;
+    let mut g = c.benchmark_group("obstacle_index");
+    for n in COUNTS {
+        let fields = scan_scene(n, start, goal, 7);
+        let obs: Vec<&dyn DistanceField> = fields.iter().map(|b| b.as_ref()).collect();
+        let set = ObstacleSet::new(&obs);
+        g.bench_with_input(BenchmarkId::new("polyline_16_arms_index", n), &n, |b, _| {
+            b.iter(|| {
+                arms.iter()
+                    .filter_map(|a| set.polyline_minimum(black_box(a), radius))
+                    .map(|m| m.minimum.lower_bound)
+                    .sum::<f64>()
+            })
+        });
+        g.bench_with_input(
+            BenchmarkId::new("polyline_16_arms_per_piece", n),
+            &n,
+            |b, _| {
+                b.iter(|| {
+                    arms.iter()
+                        .map(|a| {
+                            a.windows(2)
+                                .filter_map(|w| set.capsule_minimum(black_box(w[0]), w[1], radius))
+                                .map(|m| m.minimum.lower_bound)
+                                .fold(f64::INFINITY, f64::min)
+                        })
+                        .sum::<f64>()
+                })
+            },
+        );
+        g.bench_with_input(
+            BenchmarkId::new("polyline_16_arms_linear", n),
+            &n,
+            |b, _| {
+                b.iter(|| {
+                    arms.iter()
+                        .map(|a| {
+                            a.windows(2)
+                                .flat_map(|w| {
+                                    obs.iter().map(move |o| {
+                                        segment_minimum(*o, black_box(w[0]), w[1]).lower_bound
+                                            - radius
+                                    })
+                                })
+                                .fold(f64::INFINITY, f64::min)
+                        })
+                        .sum::<f64>()
+                })
+            },
+        );
+    }
+    g.finish();
 }
 
 fn nearest(c: &mut Criterion) {
@@ -63,5 +135,5 @@ fn nearest(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, nearest);
+criterion_group!(benches, nearest, polyline);
 criterion_main!(benches);
