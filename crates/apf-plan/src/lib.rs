@@ -25,5 +25,6 @@ pub use problem::{
 };
 pub use rrt::{Bounds, RrtStar, RrtStarOptions};
 pub use set::{
-    LINEAR_SCAN_MAX, Nearest, ObstacleSet, PRUNE_SLACK, PolylineNearest, SegmentNearest,
+    LINEAR_SCAN_MAX, Nearest, ObstacleSet, PRUNE_SLACK, PolylineNearest, SEARCH_SLACK,
+    SegmentNearest,
 };

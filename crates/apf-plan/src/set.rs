@@ -40,6 +40,14 @@ pub const PRUNE_SLACK: f64 = 1e-9;
 /// paper's scenes have one or two. The results are the same either way.
 pub const LINEAR_SCAN_MAX: usize = 64;
 
+/// Relative allowance (dimensionless) for a golden-section segment minimum in
+/// [`ObstacleSet::polyline_minimum`]: [`segment_minimum`]'s certified bound of a field
+/// without a closed form lies up to `L · 0.618^60 · length` (about `3e-13 L length`) below
+/// the values it sampled, so a bound is lowered by `SEARCH_SLACK · L · length` before it
+/// can rule a pair out. Steep fields (large `L`) need it; for `L = 1` it is below
+/// [`PRUNE_SLACK`].
+pub const SEARCH_SLACK: f64 = 1e-12;
+
 /// One obstacle and its value, from an [`ObstacleSet`] query.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Nearest {
@@ -412,8 +420,17 @@ impl<'a> ObstacleSet<'a> {
             .iter()
             .map(|p| p.abs().max_element())
             .fold(0.0, f64::max);
-        // Above the smallest value: the least distance (less `radius`) met at a point.
+        // At least the smallest value: the least distance (less `radius`) met at a point of
+        // a convex field (whose certified minimum is at most any of its values; a search
+        // along a non-convex field may miss a dip and answer above them).
         let mut upper = f64::INFINITY;
+        // What a golden-section minimum may lie below a bound (certify: `L · 0.618^60 ·
+        // length`), for the node bounds: the largest `L` over the longest piece.
+        let longest = points
+            .windows(2)
+            .map(|w| (w[1] - w[0]).length())
+            .fold(0.0, f64::max);
+        let node_slack = SEARCH_SLACK * self.lipschitz * longest;
         // (bound, piece, obstacle) of every pair that can still win.
         let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
         let mut at: Vec<Option<f64>> = vec![None; points.len()];
@@ -422,25 +439,29 @@ impl<'a> ObstacleSet<'a> {
             let lipschitz = field.lipschitz();
             at.iter_mut().for_each(|d| *d = None);
             for (piece, w) in points.windows(2).enumerate() {
+                let search = SEARCH_SLACK * lipschitz * (w[1] - w[0]).length();
                 if let Some(b) = bounds
-                    && Self::lower_bound(&piece_box(piece), b) - radius > *upper
+                    && Self::lower_bound(&piece_box(piece), b) - radius - search > *upper
                 {
                     continue;
                 }
                 let mut end = |k: usize| *at[k].get_or_insert_with(|| field.distance(points[k]));
                 let (f0, f1) = (end(piece), end(piece + 1));
                 let fm = field.distance(w[0].lerp(w[1], 0.5));
-                for f in [f0, fm, f1] {
-                    if f - radius < *upper {
-                        *upper = f - radius;
+                if field.convex() {
+                    for f in [f0, fm, f1] {
+                        if f - radius < *upper {
+                            *upper = f - radius;
+                        }
                     }
                 }
                 let lh = lipschitz * 0.5 * (w[1] - w[0]).length();
                 let bound = crate::certify::piece_lower_bound([f0, fm, f1], lh, field.convex());
-                let bound = if bound == f64::NEG_INFINITY {
-                    bound
+                let bound = bound - PRUNE_SLACK * (1.0 + scale + bound.abs()) - search;
+                let bound = if bound.is_nan() {
+                    f64::NEG_INFINITY
                 } else {
-                    bound - PRUNE_SLACK * (1.0 + scale + bound.abs())
+                    bound
                 };
                 pairs.push((bound - radius, piece, index));
             }
@@ -469,7 +490,7 @@ impl<'a> ObstacleSet<'a> {
                 .collect();
             direct.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
             for (b, i, bounds) in direct {
-                if b > upper {
+                if b - node_slack > upper {
                     break;
                 }
                 gather(i, bounds, &mut upper);
@@ -484,18 +505,19 @@ impl<'a> ObstacleSet<'a> {
         }
         // Each node is pushed once: the loop runs at most as many times as the tree has nodes.
         while let Some(Queued { bound: b, node }) = queue.pop() {
-            if b > upper {
+            if b - node_slack > upper {
                 break;
             }
             match node {
                 RTreeNode::Leaf(e) => gather(e.index, Some(&e.bounds), &mut upper),
                 RTreeNode::Parent(p) => {
-                    if fine(&aabb(&node.envelope())) > upper {
+                    if fine(&aabb(&node.envelope())) - node_slack > upper {
                         continue;
                     }
                     for child in p.children() {
                         let cb = coarse(&aabb(&child.envelope()));
-                        if cb <= upper {
+                        let ruled_out = cb - node_slack > upper;
+                        if !ruled_out {
                             queue.push(Queued {
                                 bound: cb,
                                 node: child,

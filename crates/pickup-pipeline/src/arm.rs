@@ -231,6 +231,12 @@ pub enum ArmError {
         /// Number of obstacles.
         obstacles: usize,
     },
+    /// Two obstacles were given the same key.
+    #[error("obstacle key {key} given twice")]
+    DuplicateKey {
+        /// The repeated key.
+        key: usize,
+    },
     /// Forward kinematics failed.
     #[error("kinematics: {0}")]
     Kinematics(#[from] KinError),
@@ -317,13 +323,20 @@ impl<'a> ArmModel<'a> {
     /// file's list holds shapes that are not distance fields, such as the ground).
     ///
     /// # Errors
-    /// [`ArmError::KeyMismatch`] when `keys` does not have one entry per obstacle.
+    /// [`ArmError::KeyMismatch`] when `keys` does not have one entry per obstacle,
+    /// [`ArmError::DuplicateKey`] when two entries are equal (a reading's key must name one
+    /// obstacle, [`ArmModel::obstacle_of`]).
     pub fn with_keys(self, keys: Vec<usize>) -> Result<Self, ArmError> {
         if keys.len() != self.obstacles.len() {
             return Err(ArmError::KeyMismatch {
                 keys: keys.len(),
                 obstacles: self.obstacles.len(),
             });
+        }
+        let mut sorted = keys.clone();
+        sorted.sort_unstable();
+        if let Some(w) = sorted.windows(2).find(|w| w[0] == w[1]) {
+            return Err(ArmError::DuplicateKey { key: w[0] });
         }
         Ok(Self { keys, ..self })
     }
@@ -583,38 +596,45 @@ fn closest_on_pieces<'f>(
             .map(|(o, f)| (f.distance(points[0]) - inflate, o, None))
             .min_by(|a, b| a.0.total_cmp(&b.0));
     }
+    // The three-value bounds and the certified minima round differently (by about 1e-16
+    // of the coordinates), and a golden-section minimum may lie `L · 3e-13 · length` below
+    // the values it sampled: each bound is lowered by both allowances, so that no pair
+    // which could beat or tie the best value is skipped.
+    let scale = points
+        .iter()
+        .map(|p| p.abs().max_element())
+        .fold(0.0, f64::max);
     let mut pairs: Vec<(f64, usize, usize, &dyn DistanceField)> = Vec::new();
     let mut at_points = Vec::with_capacity(points.len());
     for (o, field) in obstacles.clone() {
         at_points.clear();
         at_points.extend(points.iter().map(|&p| field.distance(p)));
         for (i, w) in points.windows(2).enumerate() {
-            let half = 0.5 * (w[1] - w[0]).length();
+            let length = (w[1] - w[0]).length();
             let mid = field.distance(w[0].lerp(w[1], 0.5));
             let bound = piece_lower_bound(
                 [at_points[i], mid, at_points[i + 1]],
-                field.lipschitz() * half,
+                field.lipschitz() * 0.5 * length,
                 field.convex(),
-            );
-            pairs.push((bound - inflate, i, o, field));
+            ) - inflate;
+            let bound = bound
+                - apf_plan::PRUNE_SLACK * (1.0 + scale + bound.abs() + inflate)
+                - apf_plan::SEARCH_SLACK * field.lipschitz() * length;
+            let bound = if bound.is_nan() {
+                f64::NEG_INFINITY
+            } else {
+                bound
+            };
+            pairs.push((bound, i, o, field));
         }
     }
     pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    // The three-value bounds and the certified minima round differently (by about 1e-16
-    // of the coordinates): a pair is skipped only when its bound is above the best value by
-    // more than the index's slack, so that no pair which could beat or tie it is.
-    let scale = points
-        .iter()
-        .map(|p| p.abs().max_element())
-        .fold(0.0, f64::max);
     // NaN ranks as `-inf`, as in the index: nothing can be certified against it.
     let rank = |d: f64| if d.is_nan() { f64::NEG_INFINITY } else { d };
     // (clearance, piece, obstacle) of the best pair so far.
     let mut best: Option<(f64, usize, usize)> = None;
     for (bound, i, o, field) in pairs {
-        if best.is_some_and(|b| {
-            bound - rank(b.0) > apf_plan::PRUNE_SLACK * (1.0 + scale + bound.abs() + inflate)
-        }) {
+        if best.is_some_and(|b| bound > rank(b.0)) {
             break;
         }
         let d = segment_minimum(field, points[i], points[i + 1]).lower_bound - inflate;
@@ -1017,6 +1037,32 @@ mod tests {
         z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
         (z ^ (z >> 31)) as f64 / 2f64.powi(64)
+    }
+
+    /// The keys name the file's obstacles one to one: a reading's key gives back its field,
+    /// a key given twice is refused with it named.
+    #[test]
+    fn keys_map_back_to_their_obstacles_and_must_be_distinct() {
+        let arm = dh_kin::PitchYawArm::paper();
+        let (a, b) = (
+            Sphere::new(DVec3::new(0.3, 0.0, 0.2), 0.05).unwrap(),
+            Sphere::new(DVec3::new(-0.3, 0.0, 0.2), 0.05).unwrap(),
+        );
+        let fields: Vec<&dyn DistanceField> = vec![&a, &b];
+        let model = ArmModel::new(arm.chain(), &fields, 0.0, 0.0)
+            .unwrap()
+            .with_keys(vec![1, 3])
+            .unwrap();
+        let p = DVec3::new(-0.3, 0.0, 0.1);
+        let field = model.obstacle_of(3).unwrap();
+        assert_eq!(field.distance(p).to_bits(), b.distance(p).to_bits());
+        assert!(model.obstacle_of(0).is_none() && model.obstacle_of(2).is_none());
+        let err = ArmModel::new(arm.chain(), &fields, 0.0, 0.0)
+            .unwrap()
+            .with_keys(vec![2, 2])
+            .unwrap_err();
+        assert!(matches!(err, ArmError::DuplicateKey { key: 2 }), "{err}");
+        assert_eq!(err.to_string(), "obstacle key 2 given twice");
     }
 
     /// Above `LINEAR_SCAN_MAX` obstacles the readings come from the index: the same value

@@ -227,6 +227,71 @@ fn polyline_minimum_equals_the_scan_over_pieces_and_obstacles() {
     );
 }
 
+/// The scan's answer of `polyline_minimum` for these obstacles: the smallest certified
+/// segment minimum less `radius`, the first piece and then the first obstacle on a tie.
+fn polyline_scan(obs: &[&dyn DistanceField], points: &[DVec3], radius: f64) -> (u64, usize, usize) {
+    let mut want: Option<(f64, usize, usize)> = None;
+    for (piece, w) in points.windows(2).enumerate() {
+        for (i, o) in obs.iter().enumerate() {
+            let v = segment_minimum(*o, w[0], w[1]).lower_bound - radius;
+            if want.is_none_or(|(b, _, _)| v < b) {
+                want = Some((v, piece, i));
+            }
+        }
+    }
+    let (v, piece, i) = want.unwrap();
+    (v.to_bits(), piece, i)
+}
+
+/// A convex field as steep as `1e5` (a sphere's distance scaled), without a closed form:
+/// its golden-section minimum lies up to `L · 3e-13 · length` below what it sampled.
+struct Steep(Sphere, f64);
+impl DistanceField for Steep {
+    fn distance(&self, p: DVec3) -> f64 {
+        self.1 * self.0.distance(p)
+    }
+    fn lipschitz(&self) -> f64 {
+        self.1
+    }
+    fn convex(&self) -> bool {
+        true
+    }
+    fn bounds(&self) -> Option<Aabb> {
+        self.0.bounds()
+    }
+}
+
+/// Where the search's shortcuts would fail: a non-convex union without a closed form (a
+/// small sphere above the piece's middle, a cylinder's top below it) whose golden-section
+/// minimum misses the dip at the middle, so its value there must not bound the answer; and
+/// a steep convex field whose golden-section bound lies far below its samples. Both give
+/// the scan's answer (from the second session-19 review, which found both).
+#[test]
+fn polyline_minimum_matches_the_scan_for_non_convex_and_steep_fields() {
+    let (a, b) = (DVec3::ZERO, DVec3::X);
+    let union = Union::new(vec![
+        Box::new(Sphere::new(DVec3::new(0.5, 0.0, 0.06), 0.05).unwrap()),
+        Box::new(Cylinder::new(DVec3::new(0.0, 0.0, -1.05), 0.5, 2.0).unwrap()),
+    ])
+    .unwrap();
+    let beside = Sphere::new(DVec3::new(0.5, -0.2, 0.0), 0.17).unwrap();
+    let obs: Vec<&dyn DistanceField> = vec![&union, &beside];
+    // The union's value at the middle (1 cm) is below the answer (3 cm, the sphere beside).
+    assert!(union.distance(a.lerp(b, 0.5)) < 0.02);
+    let steep = Steep(Sphere::new(DVec3::new(-0.5, 0.0, 0.0), 0.5).unwrap(), 1e5);
+    let cut = Sphere::new(DVec3::new(0.5, 0.3, 0.0), 0.3 + 1e-8).unwrap();
+    let obs2: Vec<&dyn DistanceField> = vec![&steep, &cut];
+    for obs in [&obs, &obs2] {
+        let set = ObstacleSet::new(obs);
+        let got = set.polyline_minimum(&[a, b], 0.0).unwrap();
+        assert_eq!(
+            (got.minimum.lower_bound.to_bits(), got.piece, got.index),
+            polyline_scan(obs, &[a, b], 0.0),
+            "{got:?}"
+        );
+    }
+}
+
 #[test]
 fn empty_set_answers_nothing() {
     let set = ObstacleSet::new(&[]);

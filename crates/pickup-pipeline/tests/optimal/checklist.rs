@@ -535,10 +535,11 @@ fn positions_at_samples(traj: &Trajectory, rate: f64) -> Vec<Vec<f64>> {
 }
 
 /// Obstacles out of the arm's reach change nothing, also once there are enough of them for
-/// the arm model to read them through its index instead of scanning them (more than
-/// `apf_plan::LINEAR_SCAN_MAX`): experiment 2 with 64 small spheres 1.5-3 m from the base
-/// plans the same `optimal` motion, to the bit, as without them. (Before the scan broke
-/// ties between arm pieces as the index does, the two ended at 2.2344 s and 2.2313 s.)
+/// the obstacle set to put them in its tree instead of going through their boxes one by
+/// one (more than `apf_plan::LINEAR_SCAN_MAX`): experiment 2 with 64 small spheres 1.5-3 m
+/// from the base plans the same `optimal` motion, to the bit, as without them. (When the
+/// arm scanned small sets, before it broke ties between pieces as the index does, the two
+/// ended at 2.2344 s and 2.2313 s.)
 #[test]
 fn far_obstacles_read_through_the_index_leave_the_optimal_motion_unchanged() {
     let mut s = load(&scenario_path("general-obstacle.toml")).unwrap();
