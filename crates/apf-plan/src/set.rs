@@ -407,9 +407,11 @@ impl<'a> ObstacleSet<'a> {
     /// tree sorted by their boxes), and each piece whose box comes near enough gets a
     /// bound from the distances at its ends and middle
     /// ([`piece_lower_bound`](crate::certify::piece_lower_bound), by convexity only for a
-    /// [convex](DistanceField::convex) field); those distances also bound the answer from above, and an obstacle or piece
-    /// whose box is beyond that upper bound is passed over. Then the pairs are minimised
-    /// exactly, smallest bound first, until a bound is beyond the best value.
+    /// [convex](DistanceField::convex) field). A convex field's distances also bound the
+    /// answer from above, and an obstacle or piece whose box is beyond that upper bound is
+    /// passed over. Then the pairs are minimised exactly, smallest bound first, until a
+    /// bound is beyond the best value. Every bound allows for rounding ([`PRUNE_SLACK`])
+    /// and for a golden-section minimum's bracket ([`SEARCH_SLACK`]).
     #[must_use]
     pub fn polyline_minimum(&self, points: &[DVec3], radius: f64) -> Option<PolylineNearest> {
         if points.len() < 2 {
