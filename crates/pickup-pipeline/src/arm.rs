@@ -45,7 +45,6 @@
 //! at most twice as fast as one point moves).
 
 use apf_plan::DistanceField;
-use apf_plan::certify::{piece_lower_bound, segment_minimum};
 use dh_kin::{Chain, Elbow, KinError, PitchYawArm, PitchYawTarget, Shoulder};
 use glam::DVec3;
 
@@ -179,9 +178,9 @@ pub struct ArmModel<'a> {
     obstacles: &'a [&'a dyn DistanceField],
     /// The obstacles as an [`apf_plan::ObstacleSet`] (an R*-tree above
     /// [`apf_plan::LINEAR_SCAN_MAX`], their boxes below), which every reading goes through:
-    /// the same readings as the scan (`closest_on_pieces`), found without minimising every
-    /// obstacle along every piece. `None` only in the tests that compare it with the scan.
-    index: Option<std::rc::Rc<apf_plan::ObstacleSet<'a>>>,
+    /// the readings of a scan of every piece and obstacle, found without minimising every
+    /// obstacle along every piece.
+    index: std::rc::Rc<apf_plan::ObstacleSet<'a>>,
     keys: Vec<usize>,
     ground: Option<Ground>,
     link_radius: f64,
@@ -280,7 +279,7 @@ impl<'a> ArmModel<'a> {
                 }
             }
         }
-        let index = Some(std::rc::Rc::new(apf_plan::ObstacleSet::new(obstacles)));
+        let index = std::rc::Rc::new(apf_plan::ObstacleSet::new(obstacles));
         Ok(Self {
             chain,
             obstacles,
@@ -404,30 +403,20 @@ impl<'a> ArmModel<'a> {
     /// Smallest clearance of the arm (polyline `points`) to any obstacle, minus the link
     /// radius (m); `None` without obstacles.
     ///
-    /// Each piece-obstacle pair is minimised exactly ([`segment_minimum`]: a closed form, or
-    /// golden section for convex fields), through the obstacle set
-    /// ([`apf_plan::ObstacleSet::polyline_minimum`]): a pair whose boxes are farther apart
-    /// than the best value so far is skipped; the smallest value wins, the first piece and
-    /// then the first obstacle on a tie.
+    /// Each piece-obstacle pair is minimised exactly
+    /// ([`apf_plan::certify::segment_minimum`]: a closed form, or golden section for convex
+    /// fields), through the obstacle set ([`apf_plan::ObstacleSet::polyline_minimum`]): a
+    /// pair whose bound cannot beat the best value is skipped; the smallest value wins, the
+    /// first piece and then the first obstacle on a tie.
     #[must_use]
     pub fn obstacle_reading(&self, points: &[DVec3]) -> Option<ArmReading> {
-        if let Some(index) = &self.index {
-            return indexed_closest(index, points, self.link_radius).map(|(value, o, piece)| {
-                ArmReading {
-                    value,
-                    contact: Contact::Obstacle {
-                        obstacle: self.keys[o],
-                        piece,
-                    },
-                }
-            });
-        }
-        closest_on_pieces(
-            self.obstacles.iter().copied().enumerate(),
-            points,
-            self.link_radius,
-        )
-        .map(|(value, o, piece)| ArmReading {
+        self.tagged(closest_in(&self.index, points, self.link_radius))
+    }
+
+    /// A `(clearance, obstacle, piece)` found in the set, as a reading naming the obstacle
+    /// by its key.
+    fn tagged(&self, found: Option<(f64, usize, Option<usize>)>) -> Option<ArmReading> {
+        found.map(|(value, o, piece)| ArmReading {
             value,
             contact: Contact::Obstacle {
                 obstacle: self.keys[o],
@@ -442,37 +431,17 @@ impl<'a> ArmModel<'a> {
     /// first obstacle on a tie).
     #[must_use]
     pub fn point_reading(&self, p: DVec3) -> Option<ArmReading> {
-        let nearest = match &self.index {
-            Some(index) => index.nearest(p).map(|n| (n.distance, n.index, None)),
-            None => closest_on_pieces(
-                self.obstacles.iter().copied().enumerate(),
-                std::slice::from_ref(&p),
-                0.0,
-            ),
-        };
-        nearest.map(|(value, o, piece)| ArmReading {
-            value,
-            contact: Contact::Obstacle {
-                obstacle: self.keys[o],
-                piece,
-            },
-        })
+        self.tagged(closest_in(&self.index, std::slice::from_ref(&p), 0.0))
     }
 
     /// Clearance of the arm (polyline `points`) to obstacle `i` alone, minus the link
     /// radius (m); `None` when there is no obstacle `i`.
     #[must_use]
     pub fn obstacle_clearance(&self, points: &[DVec3], i: usize) -> Option<ArmReading> {
-        let field = *self.obstacles.get(i)?;
-        closest_on_pieces(std::iter::once((i, field)), points, self.link_radius).map(
-            |(value, o, piece)| ArmReading {
-                value,
-                contact: Contact::Obstacle {
-                    obstacle: self.keys[o],
-                    piece,
-                },
-            },
-        )
+        let field = self.obstacles.get(i)?;
+        let alone = apf_plan::ObstacleSet::new(std::slice::from_ref(field));
+        let found = closest_in(&alone, points, self.link_radius);
+        self.tagged(found.map(|(value, _, piece)| (value, i, piece)))
     }
 
     /// The ground slack of the arm (polyline `points`, module docs); `None` without ground.
@@ -581,80 +550,13 @@ impl ArmCheck {
     }
 }
 
-/// Smallest clearance of the pieces of `points` to the `obstacles` (each tagged with its
-/// index), minus `inflate`: `(clearance, obstacle, piece)`; an arm of one point is that
-/// point (`piece = None`). On a tie the first piece, then the first obstacle, wins (two
-/// pieces that meet at the closest point tie), as in [`indexed_closest`]: the contact's
-/// piece steers the clearance gradient, so the scan and the index must name the same one.
-fn closest_on_pieces<'f>(
-    obstacles: impl Iterator<Item = (usize, &'f dyn DistanceField)> + Clone,
-    points: &[DVec3],
-    inflate: f64,
-) -> Option<(f64, usize, Option<usize>)> {
-    if points.len() == 1 {
-        return obstacles
-            .map(|(o, f)| (f.distance(points[0]) - inflate, o, None))
-            .min_by(|a, b| a.0.total_cmp(&b.0));
-    }
-    // The three-value bounds and the certified minima round differently (by about 1e-16
-    // of the coordinates), and a golden-section minimum may lie `L · 3e-13 · length` below
-    // the values it sampled: each bound is lowered by both allowances, so that no pair
-    // which could beat or tie the best value is skipped.
-    let scale = points
-        .iter()
-        .map(|p| p.abs().max_element())
-        .fold(0.0, f64::max);
-    let mut pairs: Vec<(f64, usize, usize, &dyn DistanceField)> = Vec::new();
-    let mut at_points = Vec::with_capacity(points.len());
-    for (o, field) in obstacles.clone() {
-        at_points.clear();
-        at_points.extend(points.iter().map(|&p| field.distance(p)));
-        for (i, w) in points.windows(2).enumerate() {
-            let length = (w[1] - w[0]).length();
-            let mid = field.distance(w[0].lerp(w[1], 0.5));
-            let bound = piece_lower_bound(
-                [at_points[i], mid, at_points[i + 1]],
-                field.lipschitz() * 0.5 * length,
-                field.convex(),
-            ) - inflate;
-            let bound = bound
-                - apf_plan::PRUNE_SLACK * (1.0 + scale + bound.abs() + inflate)
-                - apf_plan::SEARCH_SLACK * field.lipschitz() * length;
-            let bound = if bound.is_nan() {
-                f64::NEG_INFINITY
-            } else {
-                bound
-            };
-            pairs.push((bound, i, o, field));
-        }
-    }
-    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    // NaN ranks as `-inf`, as in the index: nothing can be certified against it.
-    let rank = |d: f64| if d.is_nan() { f64::NEG_INFINITY } else { d };
-    // (clearance, piece, obstacle) of the best pair so far.
-    let mut best: Option<(f64, usize, usize)> = None;
-    for (bound, i, o, field) in pairs {
-        if best.is_some_and(|b| bound > rank(b.0)) {
-            break;
-        }
-        let d = segment_minimum(field, points[i], points[i + 1]).lower_bound - inflate;
-        let first = best.is_none_or(|b| match rank(d).total_cmp(&rank(b.0)) {
-            std::cmp::Ordering::Less => true,
-            std::cmp::Ordering::Equal => (i, o) < (b.1, b.2),
-            std::cmp::Ordering::Greater => false,
-        });
-        if first {
-            best = Some((d, i, o));
-        }
-    }
-    best.map(|(d, i, o)| (d, o, Some(i)))
-}
-
-/// [`closest_on_pieces`] through the obstacle index
-/// ([`apf_plan::ObstacleSet::polyline_minimum`], one traversal for the whole arm): the
-/// smallest certified segment minimum over pieces and obstacles, the first piece and then
-/// the first obstacle on a tie, as the scan.
-fn indexed_closest(
+/// Smallest clearance of the arm (polyline `points`) to the obstacles of `set`, minus
+/// `inflate`: `(clearance, obstacle, piece)`, through
+/// [`apf_plan::ObstacleSet::polyline_minimum`] (the smallest certified segment minimum over
+/// pieces and obstacles, the first piece and then the first obstacle on a tie: two pieces
+/// that meet at the closest point tie, and the contact's piece steers the clearance
+/// gradient); an arm of one point is that point (`piece = None`).
+fn closest_in(
     index: &apf_plan::ObstacleSet<'_>,
     points: &[DVec3],
     inflate: f64,
@@ -1028,6 +930,7 @@ impl DistanceField for ToolSpaceField<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use apf_plan::certify::segment_minimum;
     use apf_plan::{Cuboid, Cylinder, Sphere};
 
     /// A deterministic stream in [0, 1) (splitmix64), enough for these geometric cases.
@@ -1065,13 +968,55 @@ mod tests {
         assert_eq!(err.to_string(), "obstacle key 2 given twice");
     }
 
-    /// Above `LINEAR_SCAN_MAX` obstacles the readings come from the index: the same value
-    /// to the bit and the same contact (obstacle and piece) as the scan of the same set,
-    /// also where two pieces meet at the closest point and tie, and with a link radius.
-    /// The contact's piece steers the clearance gradient, so a different piece on a tie
-    /// made `optimal` end elsewhere once a scene grew past 64 obstacles far from the arm.
+    /// The reference the readings are checked against: every piece against every obstacle,
+    /// each exactly, the smallest value, the first piece and then the first obstacle on a
+    /// tie; and how many pairs tie that value. A one-point arm is that point.
+    fn scan_every_pair(
+        fields: &[&dyn DistanceField],
+        points: &[DVec3],
+        inflate: f64,
+    ) -> ((f64, Contact), usize) {
+        let mut values = Vec::new();
+        if points.len() == 1 {
+            for (o, f) in fields.iter().enumerate() {
+                values.push((f.distance(points[0]) - inflate, o, None));
+            }
+        }
+        for (k, w) in points.windows(2).enumerate() {
+            for (o, f) in fields.iter().enumerate() {
+                values.push((
+                    segment_minimum(*f, w[0], w[1]).lower_bound - inflate,
+                    o,
+                    Some(k),
+                ));
+            }
+        }
+        let mut best = values[0];
+        for &v in &values[1..] {
+            if v.0 < best.0 {
+                best = v;
+            }
+        }
+        let ties = values
+            .iter()
+            .filter(|v| v.0.to_bits() == best.0.to_bits())
+            .count()
+            - 1;
+        let contact = Contact::Obstacle {
+            obstacle: best.1,
+            piece: best.2,
+        };
+        ((best.0, contact), ties)
+    }
+
+    /// The readings through the obstacle set, small (its boxes) and large (its tree), equal
+    /// the scan of every pair to the bit, contact included (obstacle and piece), also where
+    /// two pieces meet at the closest point and tie, with and without a link radius; so does
+    /// the clearance to one obstacle alone. The contact's piece steers the clearance
+    /// gradient, so a different piece on a tie made `optimal` end elsewhere once a scene
+    /// grew past 64 obstacles far from the arm (when small sets were scanned another way).
     #[test]
-    fn the_index_reads_the_same_contact_as_the_scan() {
+    fn the_readings_equal_the_scan_of_every_pair() {
         let arm = dh_kin::PitchYawArm::paper();
         let pole = Cylinder::new(DVec3::new(0.53, 0.10, 0.20), 0.01, 0.40).unwrap();
         let ball = Sphere::new(DVec3::new(0.30, -0.20, 0.25), 0.03).unwrap();
@@ -1088,51 +1033,39 @@ mod tests {
             .collect();
         let mut fields: Vec<&dyn DistanceField> = vec![&pole, &ball, &block];
         fields.extend(spheres.iter().map(|s| s as &dyn DistanceField));
+        assert!(fields.len() > apf_plan::LINEAR_SCAN_MAX);
         let mut pts = Vec::new();
         let (mut ties, mut cases) = (0, 0);
-        for link_radius in [0.0, 0.02] {
-            let indexed = ArmModel::new(arm.chain(), &fields, link_radius, 0.0).unwrap();
-            assert!(indexed.index.is_some());
-            let mut scanned = indexed.clone();
-            scanned.index = None;
-            for case in 0..10_000 {
+        for (fields, link_radius) in [(&fields[..], 0.0), (&fields[..], 0.02), (&fields[..8], 0.0)]
+        {
+            let model = ArmModel::new(arm.chain(), fields, link_radius, 0.0).unwrap();
+            for case in 0..5_000 {
                 let q: Vec<f64> = (0..5).map(|_| (unit(&mut state) - 0.5) * 2.0).collect();
-                indexed.points_into(&q, &mut pts).unwrap();
-                let (a, b) = (
-                    indexed.obstacle_reading(&pts).unwrap(),
-                    scanned.obstacle_reading(&pts).unwrap(),
-                );
+                model.points_into(&q, &mut pts).unwrap();
+                let got = model.obstacle_reading(&pts).unwrap();
+                let ((value, contact), tied) = scan_every_pair(fields, &pts, link_radius);
                 assert_eq!(
-                    (a.value.to_bits(), a.contact),
-                    (b.value.to_bits(), b.contact),
-                    "case {case}, link radius {link_radius}: {a:?} vs {b:?}"
+                    (got.value.to_bits(), got.contact),
+                    (value.to_bits(), contact),
+                    "case {case}, link radius {link_radius}: {got:?}"
                 );
-                // How often the contact sits where two pieces meet (both give the value).
-                if let Contact::Obstacle {
-                    obstacle,
-                    piece: Some(k),
-                } = b.contact
-                {
-                    let other = |k: usize| {
-                        let one = [pts[k], pts[k + 1]];
-                        closest_on_pieces(
-                            std::iter::once((obstacle, fields[obstacle])),
-                            &one,
-                            link_radius,
-                        )
-                        .map(|r| r.0)
-                    };
-                    let next = (k + 2 < pts.len()).then(|| other(k + 1)).flatten();
-                    ties += usize::from(next.is_some_and(|v| v.to_bits() == b.value.to_bits()));
-                }
+                ties += usize::from(tied > 0);
                 let tip = *pts.last().unwrap();
-                let (a, b) = (
-                    indexed.point_reading(tip).unwrap(),
-                    scanned.point_reading(tip).unwrap(),
-                );
+                let got = model.point_reading(tip).unwrap();
+                let ((value, contact), _) = scan_every_pair(fields, &[tip], 0.0);
                 assert_eq!(
-                    (a.value.to_bits(), a.contact),
-                    (b.value.to_bits(), b.contact)
+                    (got.value.to_bits(), got.contact),
+                    (value.to_bits(), contact)
+                );
+                let o = case % fields.len();
+                let got = model.obstacle_clearance(&pts, o).unwrap();
+                let ((value, contact), _) = scan_every_pair(&fields[o..=o], &pts, link_radius);
+                let Contact::Obstacle { piece, .. } = contact else {
+                    unreachable!()
+                };
+                assert_eq!(
+                    (got.value.to_bits(), got.contact),
+                    (value.to_bits(), Contact::Obstacle { obstacle: o, piece })
                 );
                 cases += 1;
             }
