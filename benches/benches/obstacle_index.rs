@@ -13,6 +13,9 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use glam::DVec3;
 use pickup_benches::scan_scene;
 
+/// Capsule radius of the whole-arm query (m).
+const RADIUS: f64 = 0.02;
+
 /// Obstacle counts measured.
 const COUNTS: [usize; 5] = [1, 10, 100, 1_000, 10_000];
 
@@ -35,66 +38,10 @@ fn polylines() -> Vec<Vec<DVec3>> {
         .collect()
 }
 
-fn polyline(c: &mut Criterion) {
-    let (start, goal) = (DVec3::new(-0.15, -0.1, 0.3), DVec3::new(0.15, 0.1, 0.3));
-    let arms = polylines();
-    let radius = 0.02;
-    let mut g = c.benchmark_group("obstacle_index");
-    for n in COUNTS {
-        let fields = scan_scene(n, start, goal, 7);
-        let obs: Vec<&dyn DistanceField> = fields.iter().map(|b| b.as_ref()).collect();
-        let set = ObstacleSet::new(&obs);
-        g.bench_with_input(BenchmarkId::new("polyline_16_arms_index", n), &n, |b, _| {
-            b.iter(|| {
-                arms.iter()
-                    .filter_map(|a| set.polyline_minimum(black_box(a), radius))
-                    .map(|m| m.minimum.lower_bound)
-                    .sum::<f64>()
-            })
-        });
-        g.bench_with_input(
-            BenchmarkId::new("polyline_16_arms_per_piece", n),
-            &n,
-            |b, _| {
-                b.iter(|| {
-                    arms.iter()
-                        .map(|a| {
-                            a.windows(2)
-                                .filter_map(|w| set.capsule_minimum(black_box(w[0]), w[1], radius))
-                                .map(|m| m.minimum.lower_bound)
-                                .fold(f64::INFINITY, f64::min)
-                        })
-                        .sum::<f64>()
-                })
-            },
-        );
-        g.bench_with_input(
-            BenchmarkId::new("polyline_16_arms_linear", n),
-            &n,
-            |b, _| {
-                b.iter(|| {
-                    arms.iter()
-                        .map(|a| {
-                            a.windows(2)
-                                .flat_map(|w| {
-                                    obs.iter().map(move |o| {
-                                        segment_minimum(*o, black_box(w[0]), w[1]).lower_bound
-                                            - radius
-                                    })
-                                })
-                                .fold(f64::INFINITY, f64::min)
-                        })
-                        .sum::<f64>()
-                })
-            },
-        );
-    }
-    g.finish();
-}
-
-fn nearest(c: &mut Criterion) {
+fn by_count(c: &mut Criterion) {
     let (start, goal) = (DVec3::new(-0.15, -0.1, 0.3), DVec3::new(0.15, 0.1, 0.3));
     let points = queries();
+    let arms = polylines();
     let mut g = c.benchmark_group("obstacle_index");
     for n in COUNTS {
         let fields = scan_scene(n, start, goal, 7);
@@ -131,9 +78,52 @@ fn nearest(c: &mut Criterion) {
                 })
             },
         );
+        // The whole-arm query: the sum over the arms of the smallest value over their pieces.
+        let over_pieces = |piece: &dyn Fn(DVec3, DVec3) -> f64| {
+            arms.iter()
+                .map(|a| {
+                    a.windows(2)
+                        .map(|w| piece(black_box(w[0]), w[1]))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .sum::<f64>()
+        };
+        g.bench_with_input(BenchmarkId::new("polyline_16_arms_index", n), &n, |b, _| {
+            b.iter(|| {
+                arms.iter()
+                    .filter_map(|a| set.polyline_minimum(black_box(a), RADIUS))
+                    .map(|m| m.minimum.lower_bound)
+                    .sum::<f64>()
+            })
+        });
+        g.bench_with_input(
+            BenchmarkId::new("polyline_16_arms_per_piece", n),
+            &n,
+            |b, _| {
+                b.iter(|| {
+                    over_pieces(&|p, q| {
+                        set.capsule_minimum(p, q, RADIUS)
+                            .map_or(f64::INFINITY, |m| m.minimum.lower_bound)
+                    })
+                })
+            },
+        );
+        g.bench_with_input(
+            BenchmarkId::new("polyline_16_arms_linear", n),
+            &n,
+            |b, _| {
+                b.iter(|| {
+                    over_pieces(&|p, q| {
+                        obs.iter()
+                            .map(|o| segment_minimum(*o, p, q).lower_bound - RADIUS)
+                            .fold(f64::INFINITY, f64::min)
+                    })
+                })
+            },
+        );
     }
     g.finish();
 }
 
-criterion_group!(benches, nearest, polyline);
+criterion_group!(benches, by_count);
 criterion_main!(benches);
